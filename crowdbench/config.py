@@ -1,0 +1,227 @@
+"""Typed parameters: one declaration gives a default, a YAML key, a check and a doc line.
+
+Every configurable value in crowdbench (scenario fields, planner parameters, scorer
+parameters) is a dataclass field declared with :func:`param`. :func:`build` turns a plain
+mapping (from YAML or keyword arguments) into that dataclass, and fails with a
+:class:`ConfigError` that names the source, the key path and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar, get_args, get_origin
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown, of the wrong type or out of range.
+
+    The message reads ``SOURCE: KEY.PATH: what is wrong (what is allowed)``.
+    """
+
+
+def param(
+    default: Any = dataclasses.MISSING,
+    *,
+    doc: str,
+    unit: str = "",
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    factory: Any = None,
+) -> Any:
+    """Declare a dataclass field with its documentation, unit and numeric bounds.
+
+    Args:
+        default: the default value (SPEC.md's where it names one).
+        doc: one line saying what the parameter does.
+        unit: the unit of the value (``"m"``, ``"s"``, ``"m/s"``, ``""`` for none).
+        ge, gt, le, lt: inclusive / exclusive bounds checked by :func:`build`.
+        factory: a default factory, for mutable defaults.
+    """
+    meta = {"doc": doc, "unit": unit, "ge": ge, "gt": gt, "le": le, "lt": lt}
+    if factory is not None:
+        return dataclasses.field(default_factory=factory, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def describe(cls: type) -> list[dict[str, Any]]:
+    """List a parameter dataclass's fields as dicts (name, type, default, unit, doc)."""
+    hints = typing.get_type_hints(cls)
+    rows = []
+    for f in dataclasses.fields(cls):
+        if f.default is not dataclasses.MISSING:
+            default = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        else:
+            default = None
+        rows.append(
+            {
+                "name": f.name,
+                "type": _type_name(hints[f.name]),
+                "default": default,
+                "unit": f.metadata.get("unit", ""),
+                "doc": f.metadata.get("doc", ""),
+            }
+        )
+    return rows
+
+
+def build(cls: type[T], data: Mapping[str, Any] | None, source: str, path: str = "") -> T:
+    """Build dataclass ``cls`` from ``data``, checking keys, types and bounds.
+
+    Args:
+        cls: a dataclass whose fields were declared with :func:`param`.
+        data: the mapping to read; it is never modified.
+        source: where the mapping came from (a file name), used in error messages.
+        path: the key path of ``data`` inside the source, used in error messages.
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{source}: {path or '<top>'}: expected a mapping, got {_kind(data)}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        raise ConfigError(
+            f"{source}: {_join(path, str(unknown[0]))}: unknown key (allowed: "
+            f"{', '.join(sorted(fields))})"
+        )
+    hints = typing.get_type_hints(cls)
+    values: dict[str, Any] = {}
+    for name, f in fields.items():
+        key = _join(path, name)
+        if name not in data:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ConfigError(f"{source}: {key}: missing required key")
+            continue
+        value = _convert(hints[name], data[name], source, key)
+        _check_bounds(f, value, source, key)
+        values[name] = value
+    try:
+        obj = cls(**values)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{source}: {path or '<top>'}: {exc}") from None
+    return obj
+
+
+def to_dict(obj: Any) -> Any:
+    """Turn a (nested) parameter dataclass into plain dicts, lists and scalars."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [to_dict(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: to_dict(v) for k, v in obj.items()}
+    return obj
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _kind(value: Any) -> str:
+    return f"{type(value).__name__} {value!r}"[:80]
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return " | ".join(repr(a) for a in get_args(tp))
+    if origin in (types.UnionType, typing.Union):
+        return " | ".join(_type_name(a) for a in get_args(tp))
+    if origin is not None:
+        return f"{getattr(origin, '__name__', str(origin))}[{', '.join(_type_name(a) for a in get_args(tp))}]"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
+    origin = get_origin(tp)
+    if tp is Any:
+        return value
+    if origin in (types.UnionType, typing.Union):
+        errors = []
+        for arg in get_args(tp):
+            try:
+                return _convert(arg, value, source, key)
+            except ConfigError as exc:
+                errors.append(str(exc))
+        raise ConfigError(f"{source}: {key}: expected {_type_name(tp)}, got {_kind(value)}")
+    if tp is type(None):
+        if value is None:
+            return None
+        raise ConfigError(f"{source}: {key}: expected null, got {_kind(value)}")
+    if origin is Literal:
+        allowed = get_args(tp)
+        if value in allowed and type(value) is type(allowed[allowed.index(value)]):
+            return value
+        raise ConfigError(
+            f"{source}: {key}: expected one of {', '.join(repr(a) for a in allowed)}, "
+            f"got {_kind(value)}"
+        )
+    if dataclasses.is_dataclass(tp):
+        return build(tp, value, source, key)  # type: ignore[type-var]
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{source}: {key}: expected true or false, got {_kind(value)}")
+    if tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise ConfigError(f"{source}: {key}: expected an integer, got {_kind(value)}")
+    if tp is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise ConfigError(f"{source}: {key}: expected a finite number, got {value!r}")
+            return float(value)
+        raise ConfigError(f"{source}: {key}: expected a number, got {_kind(value)}")
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        raise ConfigError(f"{source}: {key}: expected a string, got {_kind(value)}")
+    if origin is tuple:
+        args = get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{source}: {key}: expected a list, got {_kind(value)}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(
+                _convert(args[0], v, source, f"{key}[{i}]") for i, v in enumerate(value)
+            )
+        if len(value) != len(args):
+            raise ConfigError(
+                f"{source}: {key}: expected a list of {len(args)} values, got {len(value)}"
+            )
+        return tuple(_convert(a, v, source, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if origin is dict:
+        kt, vt = get_args(tp)
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{source}: {key}: expected a mapping, got {_kind(value)}")
+        return {
+            _convert(kt, k, source, key): _convert(vt, v, source, _join(key, str(k)))
+            for k, v in value.items()
+        }
+    raise TypeError(f"unsupported parameter type {tp!r} at {key}")
+
+
+def _check_bounds(f: dataclasses.Field, value: Any, source: str, key: str) -> None:
+    meta = f.metadata
+    numbers = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else []
+    if isinstance(value, tuple):
+        numbers = [v for v in value if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    for v in numbers:
+        for op, bound, ok in (
+            (">=", meta.get("ge"), lambda a, b: a >= b),
+            (">", meta.get("gt"), lambda a, b: a > b),
+            ("<=", meta.get("le"), lambda a, b: a <= b),
+            ("<", meta.get("lt"), lambda a, b: a < b),
+        ):
+            if bound is not None and not ok(v, bound):
+                unit = f" {meta['unit']}" if meta.get("unit") else ""
+                raise ConfigError(f"{source}: {key}: must be {op} {bound}{unit}, got {v!r}")

@@ -1,0 +1,107 @@
+"""The planner contract: batch-first ``act(observations) -> velocities``.
+
+A planner drives a group of agents. Once per control step the environment stacks the
+observations of every agent the planner drives (across every world of a batch, in the
+training env) and makes a single call to :meth:`Planner.act`; the rows keep the same order
+between two :meth:`Planner.reset` calls, so a stateful planner (a GRU policy) may key its
+state by row.
+
+Observations are the ``dict[str, np.ndarray]`` described in :mod:`crowdbench.observation`,
+each array with a leading batch dimension ``N``. ``act`` returns an ``(N, 2)`` array of
+desired velocities in m/s, world frame; the environment clips each to the agent's ``v_max``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import numpy as np
+
+from crowdbench.config import build, describe, to_dict
+
+Observation = dict[str, np.ndarray]
+
+
+@dataclasses.dataclass(frozen=True)
+class Sensing:
+    """What a planner asks the environment to observe for each agent it drives.
+
+    A ``None`` field leaves the choice to the scenario (the robot's sensing range of SPEC
+    section 1, 5 m, always wins for robots).
+
+    Attributes:
+        range: centre-to-centre distance within which neighbours are sensed (m).
+        max_neighbors: how many of the nearest sensed neighbours are given.
+        max_obstacles: how many of the nearest obstacle segments are given.
+    """
+
+    range: float | None = None
+    max_neighbors: int | None = None
+    max_obstacles: int | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class NoParams:
+    """A planner without parameters."""
+
+
+class Planner(ABC):
+    """Base class of every planner: batch-first and stateless unless it says otherwise.
+
+    Subclasses set ``Params`` to a frozen dataclass declared with
+    :func:`crowdbench.config.param`; the constructor takes its fields as keyword arguments
+    (validated, with units and defaults), so ``make_planner("orca", time_horizon=2.0)`` and a
+    YAML ``{name: orca, time_horizon: 2.0}`` build the same planner.
+    """
+
+    Params: ClassVar[type] = NoParams
+
+    def __init__(self, **params: Any) -> None:
+        source = f"planner {type(self).__name__}"
+        self.params = build(self.Params, dict(params), source)
+        self.dt = 0.25
+        self.n_agents = 0
+
+    def sensing(self) -> Sensing:
+        """Which neighbours and obstacles the agents of this planner observe."""
+        return Sensing()
+
+    def reset(self, n_agents: int, dt: float) -> None:
+        """Start a new episode for ``n_agents`` rows, stepped every ``dt`` seconds."""
+        self.n_agents = n_agents
+        self.dt = dt
+
+    def reset_agents(self, rows: np.ndarray) -> None:
+        """Forget the state of ``rows`` (their episode restarted); stateless planners ignore it."""
+
+    @abstractmethod
+    def act(self, obs: Observation) -> np.ndarray:
+        """Return desired velocities ``(N, 2)`` in m/s for the ``N`` observed agents."""
+
+    @classmethod
+    def describe_params(cls) -> list[dict[str, Any]]:
+        """The planner's parameters: name, type, default, unit and doc of each."""
+        return describe(cls.Params)
+
+    def params_dict(self) -> dict[str, Any]:
+        """The parameters this planner was built with, as plain values."""
+        return to_dict(self.params)
+
+
+def preferred_velocity(obs: Observation, speed: np.ndarray | None = None) -> np.ndarray:
+    """Velocity toward the goal at ``speed`` (default ``v_max``), slowing to arrive exactly.
+
+    ``v = (g - p) * min(1, speed / |g - p|)``, float32 throughout (as RVO2 computes it), so
+    an agent closer to its goal than one second of travel heads there at the speed that
+    reaches it in one second, and one on its goal stands still.
+    """
+    to_goal = (obs["goal"] - obs["position"]).astype(np.float32)
+    if speed is None:
+        speed = obs["v_max"][:, 0]
+    dist = np.sqrt((to_goal * to_goal).sum(axis=1, dtype=np.float32))
+    scale = np.ones_like(dist)
+    far = dist > speed
+    scale[far] = speed[far] / dist[far]
+    return (to_goal * scale[:, None]).astype(np.float32)

@@ -1,0 +1,1 @@
+"""crowdbench's built-in planners, registered through the ``crowdbench.planners`` entry points."""
