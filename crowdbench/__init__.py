@@ -1,8 +1,22 @@
-"""crowdbench: a fast, reproducible benchmark for robot navigation in crowds."""
+"""crowdbench: a fast, reproducible benchmark for robot navigation in crowds.
 
+``crowdbench.parallel_env(scenario)`` and ``crowdbench.env(scenario)`` give the PettingZoo
+environments; ``crowdbench.make_planner(name, **params)`` builds a registered planner.
+"""
+
+from crowdbench.env import CrowdEnv, env, parallel_env
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 
 __version__ = "0.1.0"
 
-__all__ = ["Observation", "Planner", "Sensing", "make_planner", "__version__"]
+__all__ = [
+    "CrowdEnv",
+    "Observation",
+    "Planner",
+    "Sensing",
+    "__version__",
+    "env",
+    "make_planner",
+    "parallel_env",
+]

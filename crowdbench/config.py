@@ -166,6 +166,19 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
             f"{source}: {key}: expected one of {', '.join(repr(a) for a in allowed)}, "
             f"got {_kind(value)}"
         )
+    variants = vars(tp).get("variants") if isinstance(tp, type) else None
+    if isinstance(variants, dict):
+        # a tagged union: the mapping's ``type`` key picks the dataclass
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{source}: {key}: expected a mapping with a 'type' key")
+        kind = value.get("type")
+        if kind not in variants:
+            raise ConfigError(
+                f"{source}: {_join(key, 'type')}: expected one of {', '.join(variants)}, "
+                f"got {kind!r}"
+            )
+        rest = {k: v for k, v in value.items() if k != "type"}
+        return build(variants[kind], rest, source, key)
     if dataclasses.is_dataclass(tp):
         return build(tp, value, source, key)  # type: ignore[type-var]
     if tp is bool:

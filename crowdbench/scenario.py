@@ -1,0 +1,591 @@
+"""Scenario suites: YAML validated into a frozen spec, and episodes generated from ``(seed, k)``.
+
+A suite file describes one scene family (its layout, robots and crowd), the world's stepping,
+the robot's reward, the scorer's suite parameters and the evaluation protocol. Every key is
+declared once here, with its type, unit, default and meaning; ``crowdbench scenarios --help``
+and the README's table are generated from these declarations.
+
+Episode ``k`` of seed ``s`` is a pure function of ``(s, k)``: the layout draws starts, goals and
+obstacles from ``numpy.random.default_rng(SeedSequence([s, k]))`` and the crowd's runtime
+randomness (goal switches) from the independent stream ``SeedSequence([s, k, 1])``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import yaml
+
+from crowdbench.config import ConfigError, build, param, to_dict
+
+ScenarioError = ConfigError
+MAX_AGENTS = 1000  # a suite with more agents than this is refused as a likely typo
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerRef:
+    """A planner by name with parameters: ``{name: orca, params: {time_horizon: 2.0}}``."""
+
+    name: str = param(doc="registered planner name or 'package.module:Class'")
+    params: dict[str, Any] = param(factory=dict, doc="keyword parameters of the planner")
+
+
+def _planner_ref(value: str | PlannerRef | None) -> PlannerRef | None:
+    if value is None or isinstance(value, PlannerRef):
+        return value
+    return PlannerRef(name=value)
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotSpec:
+    """One robot: start, goal, body and sensing (SPEC sections 1-2)."""
+
+    start: tuple[float, float] = param((0.0, -4.0), unit="m", doc="start position")
+    goal: tuple[float, float] = param((0.0, 4.0), unit="m", doc="goal position")
+    radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
+    v_max: float = param(1.0, unit="m/s", gt=0.0, le=5.0, doc="speed limit")
+    sensing_range: float = param(5.0, unit="m", ge=0.0, le=100.0, doc="humans beyond are masked")
+    max_neighbors: int = param(20, ge=0, le=MAX_AGENTS, doc="sensed humans given, nearest first")
+    max_obstacles: int = param(16, ge=0, le=1000, doc="wall segments given, nearest first")
+    planner: str | PlannerRef | None = param(
+        None, doc="planner that drives it; null: the planner under test / the user"
+    )
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "planner", _planner_ref(self.planner))
+        if math.dist(self.start, self.goal) <= self.radius:
+            raise ValueError("robot start and goal are within one radius of each other")
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanGroup:
+    """A group of humans sharing a planner and a body (SPEC section 2)."""
+
+    count: int = param(5, ge=0, le=MAX_AGENTS, doc="number of humans")
+    radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
+    v_pref: float = param(1.0, unit="m/s", gt=0.0, le=5.0, doc="preferred speed, also v_max")
+    radius_range: tuple[float, float] | None = param(
+        None, unit="m", gt=0.0, le=5.0, doc="if set, radius drawn uniformly in [lo, hi]"
+    )
+    v_pref_range: tuple[float, float] | None = param(
+        None, unit="m/s", gt=0.0, le=5.0, doc="if set, v_pref drawn uniformly in [lo, hi]"
+    )
+    planner: str | PlannerRef = param("orca", doc="planner that drives the group")
+    sensing_range: float | None = param(
+        None, unit="m", ge=0.0, le=100.0, doc="null: the planner's own (ORCA: neighbor_dist)"
+    )
+    max_neighbors: int | None = param(None, ge=0, le=MAX_AGENTS, doc="null: the planner's own")
+    max_obstacles: int | None = param(None, ge=0, le=1000, doc="null: the planner's own")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "planner", _planner_ref(self.planner))
+        for name in ("radius_range", "v_pref_range"):
+            rng = getattr(self, name)
+            if rng is not None and rng[0] > rng[1]:
+                raise ValueError(f"{name}: low {rng[0]} is above high {rng[1]}")
+
+    @property
+    def max_radius(self) -> float:
+        """The largest radius a human of this group can have (m)."""
+        return self.radius_range[1] if self.radius_range else self.radius
+
+
+@dataclasses.dataclass(frozen=True)
+class FlowSpec:
+    """Continuous flow of the crowd (SPEC section 2, CrowdNav++'s setting)."""
+
+    enabled: bool = param(True, doc="humans get new goals instead of stopping")
+    switch_period: float = param(5.0, unit="s", gt=0.0, doc="how often goals may switch")
+    switch_prob: float = param(0.5, ge=0.0, le=1.0, doc="chance each human switches then")
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldSpec:
+    """Stepping of the pymunk world (SPEC section 1)."""
+
+    dt: float = param(0.25, unit="s", gt=0.0, le=5.0, doc="control step")
+    substeps: int = param(
+        5, ge=1, le=100, doc="physics substeps per control step (wall tunnelling, swept contact)"
+    )
+    time_limit: float = param(50.0, unit="s", gt=0.0, le=3600.0, doc="episode time limit")
+    wall_thickness: float = param(0.1, unit="m", gt=0.0, le=10.0, doc="thickness of walls")
+    human_mass: float = param(80.0, unit="kg", gt=0.0, doc="mass of a human body")
+    robot_mass: float = param(80.0, unit="kg", gt=0.0, doc="mass of a robot body")
+
+
+@dataclasses.dataclass(frozen=True)
+class RewardSpec:
+    """The learning robot's reward (SPEC section 5)."""
+
+    collision: float = param(-0.25, doc="reward on collision")
+    goal: float = param(1.0, doc="reward on reaching the goal")
+    discomfort_distance: float = param(0.2, unit="m", ge=0.0, doc="d below which it is penalised")
+    discomfort_offset: float = param(-0.1, doc="penalty at d = 0")
+    discomfort_slope: float = param(0.5, unit="1/m", doc="penalty slope: offset + slope * d")
+    progress: float = param(
+        1.0, unit="1/m", doc="(choice) potential-based progress c (dist_{t-1} - dist_t)"
+    )
+    w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
+    curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")
+    curvature_scale: float = param(1.0, doc="lam_c")
+
+
+@dataclasses.dataclass(frozen=True)
+class ScoringSpec:
+    """Suite parameters of the scorer (SPEC section 4)."""
+
+    tau_S: float = param(0.05, gt=0.0, le=1.0, doc="collision-rate scale of F_saf (fraction)")
+
+
+@dataclasses.dataclass(frozen=True)
+class ProtocolSpec:
+    """How many seeds and episodes a full run of the suite takes (SPEC section 2)."""
+
+    seeds: int = param(10, ge=1, le=100_000, doc="number of seeds S")
+    episodes: int = param(500, ge=1, le=10_000_000, doc="episodes per seed E")
+    first_seed: int = param(0, ge=0, doc="seeds are first_seed .. first_seed + S - 1")
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """Base of the scene layouts; ``type`` in YAML picks the subclass."""
+
+    kind: ClassVar[str] = ""
+
+    def place(
+        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Draw humans' starts and goals ``(n, 2)`` clear of ``fixed`` points (robot ends)."""
+        raise NotImplementedError
+
+    def walls(self) -> np.ndarray:
+        """Static wall segments ``(S, 4)`` of the layout (m)."""
+        return np.zeros((0, 4))
+
+    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+        """A fresh random goal for a human at ``position`` (continuous flow)."""
+        raise NotImplementedError
+
+    def extent(self) -> float:
+        """Half-width of a square holding the whole scene (m)."""
+        raise NotImplementedError
+
+
+def _clear(p: np.ndarray, r: float, pts: np.ndarray, radii: np.ndarray, gap: float) -> bool:
+    if len(pts) == 0:
+        return True
+    return bool(np.all(np.hypot(*(pts - p).T) >= radii + r + gap))
+
+
+def _rejection(
+    draw: Any,
+    rng: np.random.Generator,
+    radii: np.ndarray,
+    fixed: np.ndarray,
+    fixed_r: np.ndarray,
+    gap: float,
+    what: str,
+    tries: int = 2000,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Place humans one by one, redrawing any start or goal that overlaps one placed before."""
+    starts: list[np.ndarray] = []
+    goals: list[np.ndarray] = []
+    for i, r in enumerate(radii):
+        for _ in range(tries):
+            s, g = draw(rng)
+            s_pts = np.array(starts + list(fixed)).reshape(-1, 2)
+            g_pts = np.array(goals + list(fixed)).reshape(-1, 2)
+            rr = np.concatenate([radii[:i], fixed_r])
+            if _clear(s, r, s_pts, rr, gap) and _clear(g, r, g_pts, rr, gap):
+                starts.append(s)
+                goals.append(g)
+                break
+        else:
+            raise ConfigError(
+                f"layout {what}: could not place human {i} of {len(radii)} without overlap "
+                f"after {tries} tries: too many humans for the space"
+            )
+    return np.array(starts).reshape(-1, 2), np.array(goals).reshape(-1, 2)
+
+
+@dataclasses.dataclass(frozen=True)
+class CircleCrossing(Layout):
+    """Humans start on a circle (jittered) and head for the antipodal point."""
+
+    kind: ClassVar[str] = "circle_crossing"
+    radius: float = param(4.0, unit="m", gt=0.0, le=500.0, doc="circle radius")
+    jitter: float = param(0.5, unit="m", ge=0.0, le=10.0, doc="start noise, uniform in +-jitter/2")
+    gap: float = param(0.2, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
+
+    def place(
+        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Starts on the circle with noise; goals antipodal (CrowdNav's generator)."""
+
+        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+            a = g.uniform(0.0, 2 * math.pi)
+            p = self.radius * np.array([math.cos(a), math.sin(a)])
+            p = p + g.uniform(-self.jitter / 2, self.jitter / 2, size=2)
+            return p, -p
+
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+
+    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+        """A random point of the circle (with the start jitter)."""
+        a = rng.uniform(0.0, 2 * math.pi)
+        p = self.radius * np.array([math.cos(a), math.sin(a)])
+        return p + rng.uniform(-self.jitter / 2, self.jitter / 2, size=2)
+
+    def extent(self) -> float:
+        """Circle radius plus a margin."""
+        return self.radius + 6.0
+
+    def capacity(self, max_radius: float) -> int:
+        """How many discs of ``max_radius`` fit around the circle with ``gap`` between them."""
+        return int(2 * math.pi * self.radius // (2 * max_radius + self.gap))
+
+
+@dataclasses.dataclass(frozen=True)
+class SquareCrossing(Layout):
+    """Humans start on one side of a square and cross to a random point on the other."""
+
+    kind: ClassVar[str] = "square_crossing"
+    width: float = param(10.0, unit="m", gt=0.0, le=500.0, doc="side of the square")
+    gap: float = param(0.2, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
+
+    def _side_point(self, g: np.random.Generator, sign: float) -> np.ndarray:
+        return np.array([sign * g.uniform(0.0, self.width / 2), g.uniform(-0.5, 0.5) * self.width])
+
+    def place(
+        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """CrowdNav's square crossing: start in one half, goal in the other."""
+
+        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+            sign = 1.0 if g.random() > 0.5 else -1.0
+            return self._side_point(g, sign), self._side_point(g, -sign)
+
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+
+    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+        """A random point in the half the human is not in."""
+        return self._side_point(rng, -1.0 if position[0] > 0 else 1.0)
+
+    def extent(self) -> float:
+        """Half the square plus a margin."""
+        return self.width / 2 + 6.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Corridor(Layout):
+    """A corridor along y between two walls, with a bidirectional flow of humans."""
+
+    kind: ClassVar[str] = "corridor"
+    length: float = param(14.0, unit="m", gt=0.0, le=500.0, doc="length of the walls (along y)")
+    width: float = param(3.0, unit="m", gt=0.0, le=100.0, doc="free width between the walls")
+    end_zone: float = param(2.0, unit="m", gt=0.0, doc="depth of the start/goal zones at each end")
+    gap: float = param(0.1, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
+
+    def __post_init__(self) -> None:
+        if 2 * self.end_zone >= self.length:
+            raise ValueError("corridor end_zone must be less than half the length")
+
+    def _zone_point(self, g: np.random.Generator, end: float) -> np.ndarray:
+        half = self.length / 2
+        x = g.uniform(-self.width / 2 + 0.35, self.width / 2 - 0.35)
+        y = end * g.uniform(half - self.end_zone, half - 0.35)
+        return np.array([x, y])
+
+    def place(
+        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Half the crowd starts at each end and heads for the other."""
+
+        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+            end = 1.0 if g.random() > 0.5 else -1.0
+            return self._zone_point(g, end), self._zone_point(g, -end)
+
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+
+    def walls(self) -> np.ndarray:
+        """The two long walls."""
+        w, h = self.width / 2, self.length / 2
+        return np.array([[-w, -h, -w, h], [w, -h, w, h]])
+
+    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+        """A point in the far end zone."""
+        return self._zone_point(rng, -1.0 if position[1] > 0 else 1.0)
+
+    def extent(self) -> float:
+        """Half the length plus a margin."""
+        return max(self.length / 2, self.width / 2) + 6.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Bottleneck(Layout):
+    """A wall across the scene at y = 0 with a door; humans cross it both ways."""
+
+    kind: ClassVar[str] = "bottleneck"
+    door_width: float = param(1.2, unit="m", gt=0.0, le=100.0, doc="free width of the door")
+    wall_length: float = param(12.0, unit="m", gt=0.0, le=500.0, doc="length of the wall")
+    zone_width: float = param(6.0, unit="m", gt=0.0, le=500.0, doc="width of the start zones")
+    zone_near: float = param(1.5, unit="m", gt=0.0, doc="distance of a start zone from the wall")
+    zone_far: float = param(4.5, unit="m", gt=0.0, doc="far edge of a start zone")
+    gap: float = param(0.1, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
+
+    def __post_init__(self) -> None:
+        if self.door_width >= self.wall_length:
+            raise ValueError("bottleneck door_width must be less than wall_length")
+        if self.zone_near >= self.zone_far:
+            raise ValueError("bottleneck zone_near must be less than zone_far")
+
+    def _zone_point(self, g: np.random.Generator, side: float) -> np.ndarray:
+        return np.array(
+            [g.uniform(-self.zone_width / 2, self.zone_width / 2),
+             side * g.uniform(self.zone_near, self.zone_far)]
+        )
+
+    def place(
+        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each human starts on a random side and heads for the other."""
+
+        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+            side = 1.0 if g.random() > 0.5 else -1.0
+            return self._zone_point(g, side), self._zone_point(g, -side)
+
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+
+    def walls(self) -> np.ndarray:
+        """The wall in two pieces either side of the door."""
+        d, w = self.door_width / 2, self.wall_length / 2
+        return np.array([[-w, 0.0, -d, 0.0], [d, 0.0, w, 0.0]])
+
+    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+        """A point on the other side of the wall."""
+        return self._zone_point(rng, -1.0 if position[1] > 0 else 1.0)
+
+    def extent(self) -> float:
+        """Half the wall plus a margin."""
+        return max(self.wall_length / 2, self.zone_far) + 6.0
+
+
+LAYOUTS: dict[str, type[Layout]] = {
+    cls.kind: cls for cls in (CircleCrossing, SquareCrossing, Corridor, Bottleneck)
+}
+Layout.variants = LAYOUTS  # type: ignore[attr-defined]  # config.build picks by ``type``
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A validated, frozen scenario suite (see the module docstring)."""
+
+    name: str = param(doc="suite name, used in results and leaderboards")
+    layout: Layout = param(doc="scene layout: {type: circle_crossing | square_crossing | ...}")
+    humans: tuple[HumanGroup, ...] = param(doc="the crowd: one group or a list of groups")
+    description: str = param("", doc="one paragraph for the README and the leaderboard")
+    robots: tuple[RobotSpec, ...] = param((RobotSpec(),), doc="the robots (one by default)")
+    obstacles: tuple[tuple[float, float, float, float], ...] = param(
+        (), unit="m", doc="extra wall segments [x1, y1, x2, y2]"
+    )
+    robot_visible: bool = param(False, doc="humans perceive robots (SPEC: invisible by default)")
+    world: WorldSpec = param(factory=WorldSpec, doc="stepping of the world")
+    flow: FlowSpec = param(factory=FlowSpec, doc="continuous flow of the crowd")
+    reward: RewardSpec = param(factory=RewardSpec, doc="the learning robot's reward")
+    scoring: ScoringSpec = param(factory=ScoringSpec, doc="scorer suite parameters")
+    protocol: ProtocolSpec = param(factory=ProtocolSpec, doc="seeds and episodes of a full run")
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots."""
+        return len(self.robots)
+
+    @property
+    def n_humans(self) -> int:
+        """Number of humans over all groups."""
+        return sum(g.count for g in self.humans)
+
+    @property
+    def agent_names(self) -> list[str]:
+        """``robot_0 .. robot_{R-1}, human_0 .. human_{H-1}``: the world's index order."""
+        return [f"robot_{i}" for i in range(self.n_robots)] + [
+            f"human_{i}" for i in range(self.n_humans)
+        ]
+
+    def segments(self) -> np.ndarray:
+        """All static wall segments ``(S, 4)``: the layout's and the extra ones (m)."""
+        extra = np.array(self.obstacles, dtype=float).reshape(-1, 4)
+        return np.concatenate([self.layout.walls(), extra])
+
+    def extent(self) -> float:
+        """Half-width of the square that bounds every position of the suite (m)."""
+        pts = [abs(v) for r in self.robots for v in (*r.start, *r.goal)]
+        pts += [abs(v) for v in np.ravel(self.segments())]
+        return float(max([self.layout.extent(), *[p + 6.0 for p in pts]]))
+
+    def digest(self) -> str:
+        """A hash of the full definition: results of different definitions never mix."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The definition as plain data (the layout's ``type`` included)."""
+        d = to_dict(self)
+        d["layout"] = {"type": self.layout.kind, **d["layout"]}
+        return d
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with top-level fields replaced (validated again)."""
+        data = self.to_dict()
+        data.update(changes)
+        return from_dict(data, f"{self.name} (overridden)")
+
+    def episode(self, seed: int, k: int) -> Episode:
+        """Episode ``k`` of ``seed``: starts, goals, bodies and walls, from ``(seed, k)`` alone."""
+        return generate_episode(self, seed, k)
+
+
+@dataclasses.dataclass(frozen=True)
+class Episode:
+    """The initial state of one episode; agents in ``Scenario.agent_names`` order."""
+
+    seed: int
+    index: int
+    positions: np.ndarray  # (A, 2) m
+    goals: np.ndarray  # (A, 2) m
+    radii: np.ndarray  # (A,) m
+    v_max: np.ndarray  # (A,) m/s
+    segments: np.ndarray  # (S, 4) m
+    flow_seed: np.random.SeedSequence
+
+
+def generate_episode(spec: Scenario, seed: int, k: int) -> Episode:
+    """Draw episode ``k`` of ``seed`` (see :meth:`Scenario.episode`)."""
+    if seed < 0 or k < 0:
+        raise ValueError(f"seed and episode index must be >= 0, got ({seed}, {k})")
+    rng = np.random.default_rng(np.random.SeedSequence([seed, k]))
+    radii, vmax = [], []
+    for group in spec.humans:
+        if group.radius_range:
+            radii.append(rng.uniform(*group.radius_range, size=group.count))
+        else:
+            radii.append(np.full(group.count, group.radius))
+        if group.v_pref_range:
+            vmax.append(rng.uniform(*group.v_pref_range, size=group.count))
+        else:
+            vmax.append(np.full(group.count, group.v_pref))
+    h_radii = np.concatenate(radii) if radii else np.zeros(0)
+    h_vmax = np.concatenate(vmax) if vmax else np.zeros(0)
+    r_start = np.array([r.start for r in spec.robots], dtype=float).reshape(-1, 2)
+    r_goal = np.array([r.goal for r in spec.robots], dtype=float).reshape(-1, 2)
+    r_radii = np.array([r.radius for r in spec.robots], dtype=float)
+    fixed = np.concatenate([r_start, r_goal])
+    fixed_r = np.concatenate([r_radii, r_radii])
+    h_start, h_goal = spec.layout.place(rng, h_radii, fixed, fixed_r)
+    return Episode(
+        seed=seed,
+        index=k,
+        positions=np.concatenate([r_start, h_start]),
+        goals=np.concatenate([r_goal, h_goal]),
+        radii=np.concatenate([r_radii, h_radii]),
+        v_max=np.concatenate([np.array([r.v_max for r in spec.robots], dtype=float), h_vmax]),
+        segments=spec.segments(),
+        flow_seed=np.random.SeedSequence([seed, k, 1]),
+    )
+
+
+def from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+    """Validate a plain mapping into a :class:`Scenario`; never modifies ``data``."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(
+            f"{source}: <top>: expected a mapping of suite keys, got {type(data).__name__}"
+        )
+    data = dict(data)
+    for key in ("humans", "robots"):
+        if isinstance(data.get(key), Mapping):
+            data[key] = [data[key]]  # one group may be given without a list
+    scenario = build(Scenario, data, source)
+    _check(scenario, source)
+    return scenario
+
+
+def _check(spec: Scenario, source: str) -> None:
+    """Cross-field checks: counts, capacity, overlapping robot starts."""
+    if spec.n_robots < 1:
+        raise ConfigError(f"{source}: robots: at least one robot is needed")
+    if spec.n_robots + spec.n_humans > MAX_AGENTS:
+        raise ConfigError(
+            f"{source}: humans: {spec.n_humans} humans and {spec.n_robots} robots exceed the "
+            f"limit of {MAX_AGENTS} agents"
+        )
+    if isinstance(spec.layout, CircleCrossing) and spec.n_humans:
+        biggest = max(g.max_radius for g in spec.humans)
+        cap = spec.layout.capacity(biggest)
+        if spec.n_humans > cap:
+            raise ConfigError(
+                f"{source}: humans: {spec.n_humans} humans of radius {biggest} m do not fit on a "
+                f"{spec.layout.radius} m circle with gap {spec.layout.gap} m (at most {cap})"
+            )
+    for i, a in enumerate(spec.robots):
+        for j, b in enumerate(spec.robots[:i]):
+            if math.dist(a.start, b.start) < a.radius + b.radius:
+                raise ConfigError(f"{source}: robots[{i}].start: overlaps robots[{j}].start")
+    if spec.world.dt * 1e-3 > spec.world.time_limit:
+        raise ConfigError(f"{source}: world.time_limit: shorter than one step")
+    try:
+        spec.episode(spec.protocol.first_seed, 0)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: humans: {exc}") from None
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a suite YAML file (``yaml.safe_load``: no code is ever executed)."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, not a suite file") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "<parse>"
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}: {where}: invalid YAML: {problem}") from None
+    return from_dict(data, str(path))
+
+
+def resolve_scenario(scenario: str | Path | Scenario | Mapping[str, Any]) -> Scenario:
+    """Accept a :class:`Scenario`, a mapping, a YAML path or a shipped suite's name."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, Mapping):
+        return from_dict(scenario)
+    path = Path(scenario)
+    if not path.exists() and not path.suffix:
+        shipped = shipped_suites()
+        if str(scenario) in shipped:
+            path = shipped[str(scenario)]
+        else:
+            raise ConfigError(
+                f"{scenario}: no such file or shipped suite (shipped: {', '.join(shipped)})"
+            )
+    return load(path)
+
+
+def shipped_suites() -> dict[str, Path]:
+    """The suites shipped in ``scenarios/``, by file stem."""
+    root = Path(__file__).resolve().parent.parent / "scenarios"
+    return {p.stem: p for p in sorted(root.glob("*.yaml"))}
+

@@ -1,0 +1,257 @@
+"""The physical world: one pymunk ``Space`` with a disc body per agent and static walls.
+
+The space is the single source of truth for positions and contacts. Agents are known by
+integer index (the scenario's order: robots first, then humans); names are the env's business.
+
+Control: every agent has a desired velocity, held for the control step ``dt``. The step is
+split into ``substeps`` pymunk steps; before each one the desired velocity of every body is
+written again in one bulk call (``pymunk.batch``), then pymunk's contact solver changes it
+where discs touch each other or a wall. So:
+
+* humans and robots are physical bodies (mass ``human_mass`` / ``robot_mass``, no friction,
+  no restitution): two humans that the planners drive into each other push each other apart
+  instead of overlapping, and nobody walks through a wall;
+* writing the velocity at every substep, not once per control step, is what keeps a body from
+  tunnelling through a wall: between two solver passes it moves at most
+  ``v * dt / substeps`` (5 cm at 1 m/s with the defaults), far less than the disc radius plus
+  half the wall thickness, so the contact normal never flips.
+
+:meth:`World.step` returns the positions after every substep, from which
+:func:`swept_distances` computes distances over the whole step (closest approach of linear
+motion within each substep), not only at its end: a fast head-on pass that a step-end check
+would miss is still a collision.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+from pymunk.batch import BodyFields
+
+from crowdbench.scenario import WorldSpec
+
+_NO_COLLISION = pymunk.ShapeFilter(categories=0, mask=0)
+_COLLIDE = pymunk.ShapeFilter()
+COLLISION_SLOP = 1e-3  # m: the overlap pymunk tolerates before pushing bodies apart
+
+
+class World:
+    """A pymunk space of ``n_agents`` discs and static wall segments, stepped in bulk."""
+
+    def __init__(self, spec: WorldSpec, n_agents: int, is_robot: np.ndarray) -> None:
+        """Create the bodies once; :meth:`reset` places them for each episode.
+
+        Args:
+            spec: stepping and body parameters.
+            n_agents: number of discs.
+            is_robot: ``(n_agents,)`` which discs are robots (their mass is ``robot_mass``).
+        """
+        self.spec = spec
+        self.n_agents = n_agents
+        self.substep = spec.dt / spec.substeps
+        self.space = pymunk.Space()
+        self.space.collision_slop = COLLISION_SLOP
+        self.space.iterations = 20
+        self.bodies: list[pymunk.Body] = []
+        self.shapes: list[pymunk.Circle] = []
+        for i in range(n_agents):
+            mass = spec.robot_mass if is_robot[i] else spec.human_mass
+            body = pymunk.Body(mass, float("inf"))
+            shape = pymunk.Circle(body, 0.3)
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            self.space.add(body, shape)
+            self.bodies.append(body)
+            self.shapes.append(shape)
+        self._walls: list[pymunk.Segment] = []
+        self._wall_key: bytes = b""
+        self.segments = np.zeros((0, 4))
+        self._vel_buf = pb.Buffer()
+        self._read_buf = pb.Buffer()
+        self._map_native_order()
+        self.active = np.ones(n_agents, dtype=bool)
+        self.positions = np.zeros((n_agents, 2))
+        self.velocities = np.zeros((n_agents, 2))
+
+    def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
+        """Place every disc at rest and set the walls for a new episode (m)."""
+        for i, body in enumerate(self.bodies):
+            body.position = (float(positions[i, 0]), float(positions[i, 1]))
+            body.velocity = (0.0, 0.0)
+            self.shapes[i].unsafe_set_radius(float(radii[i]))
+            self.shapes[i].filter = _COLLIDE
+        key = np.ascontiguousarray(segments, dtype=float).tobytes()
+        if key != self._wall_key:
+            self.space.remove(*self._walls)
+            half = self.spec.wall_thickness / 2
+            self._walls = []
+            for x1, y1, x2, y2 in segments:
+                seg = pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)
+                seg.friction = 0.0
+                seg.elasticity = 0.0
+                self._walls.append(seg)
+            self.space.add(*self._walls)
+            self._wall_key = key
+            self.segments = np.array(segments, dtype=float).reshape(-1, 4)
+        self.space.reindex_shapes_for_body(self.space.static_body)
+        for body in self.bodies:
+            self.space.reindex_shapes_for_body(body)
+        self._map_native_order()
+        self.active[:] = True
+        self.positions = np.array(positions, dtype=float)
+        self.velocities = np.zeros((self.n_agents, 2))
+
+    def _map_native_order(self) -> None:
+        """Map pymunk.batch's body order (which includes the static body) onto agent indices."""
+        self._read_buf.clear()
+        pb.get_space_bodies(self.space, BodyFields.BODY_ID, self._read_buf)
+        native_ids = np.frombuffer(self._read_buf.int_buf(), dtype=np.uintp)
+        index_of = {b.id: i for i, b in enumerate(self.bodies)}
+        self._slot = np.full(self.n_agents, -1, dtype=np.int64)  # agent -> native slot
+        for slot, body_id in enumerate(native_ids.tolist()):
+            if body_id in index_of:
+                self._slot[index_of[body_id]] = slot
+        assert (self._slot >= 0).all(), "a body is missing from the pymunk space"
+        self._vel_native = np.zeros((len(native_ids), 2))
+
+    def deactivate(self, index: int) -> None:
+        """Take agent ``index`` out of the world: it stops and nothing collides with it."""
+        self.active[index] = False
+        self.shapes[index].filter = _NO_COLLISION
+
+    def step(self, desired: np.ndarray) -> np.ndarray:
+        """Advance one control step holding ``desired`` velocities ``(A, 2)`` (m/s).
+
+        Inactive agents are held still. Returns the positions before and after every substep,
+        ``(substeps + 1, A, 2)``; :attr:`positions` and :attr:`velocities` are updated.
+        """
+        vel = np.where(self.active[:, None], desired, 0.0)
+        self._vel_native[self._slot] = vel
+        self._vel_buf.set_float_buf(self._vel_native.ravel())
+        n = self.spec.substeps
+        traj = np.empty((n + 1, self.n_agents, 2))
+        traj[0] = self.positions
+        for s in range(n):
+            pb.set_space_bodies(self.space, BodyFields.VELOCITY, self._vel_buf)
+            self.space.step(self.substep)
+            traj[s + 1] = self._read(BodyFields.POSITION)
+        self.positions = traj[-1].copy()
+        self.velocities = self._read(BodyFields.VELOCITY)
+        return traj
+
+    def _read(self, field: BodyFields) -> np.ndarray:
+        self._read_buf.clear()
+        pb.get_space_bodies(self.space, field, self._read_buf)
+        data = np.frombuffer(self._read_buf.float_buf(), dtype=np.float64).reshape(-1, 2)
+        return data[self._slot]
+
+
+def swept_distances(
+    traj: np.ndarray,
+    radii: np.ndarray,
+    robots: np.ndarray,
+    is_robot: np.ndarray,
+    active: np.ndarray,
+    segments: np.ndarray,
+    wall_half_thickness: float,
+    goals: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Distances of each robot over a whole step, from the substep positions ``traj``.
+
+    Within a substep motion is linear, so the closest approach of two discs is exact there.
+
+    Returns, for each robot in ``robots`` (``(R,)`` arrays, m):
+        * the smallest surface distance to any active human during the step (+inf if none),
+        * the smallest surface distance to a wall (+inf if none),
+        * the smallest surface distance to another active robot (+inf if none),
+        * the smallest distance from its centre to its goal during the step.
+    """
+    return _swept(
+        np.ascontiguousarray(traj, dtype=np.float64),
+        np.ascontiguousarray(radii, dtype=np.float64),
+        np.ascontiguousarray(robots, dtype=np.int64),
+        np.ascontiguousarray(is_robot, dtype=np.bool_),
+        np.ascontiguousarray(active, dtype=np.bool_),
+        np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4),
+        float(wall_half_thickness),
+        np.ascontiguousarray(goals, dtype=np.float64),
+    )
+
+
+@nb.njit(cache=True)
+def _point_segment(px, py, ax, ay, bx, by):  # pragma: no cover - compiled
+    ex = bx - ax
+    ey = by - ay
+    len_sq = ex * ex + ey * ey
+    t = 0.0
+    if len_sq > 0.0:
+        t = ((px - ax) * ex + (py - ay) * ey) / len_sq
+        t = min(max(t, 0.0), 1.0)
+    dx = px - (ax + t * ex)
+    dy = py - (ay + t * ey)
+    return np.sqrt(dx * dx + dy * dy)
+
+
+@nb.njit(cache=True)
+def _segment_segment(p0x, p0y, p1x, p1y, ax, ay, bx, by):  # pragma: no cover - compiled
+    # proper crossing: the two segments intersect, distance 0
+    d1 = (bx - ax) * (p0y - ay) - (by - ay) * (p0x - ax)
+    d2 = (bx - ax) * (p1y - ay) - (by - ay) * (p1x - ax)
+    d3 = (p1x - p0x) * (ay - p0y) - (p1y - p0y) * (ax - p0x)
+    d4 = (p1x - p0x) * (by - p0y) - (p1y - p0y) * (bx - p0x)
+    if d1 * d2 < 0.0 and d3 * d4 < 0.0:
+        return 0.0
+    return min(
+        min(_point_segment(p0x, p0y, ax, ay, bx, by), _point_segment(p1x, p1y, ax, ay, bx, by)),
+        min(_point_segment(ax, ay, p0x, p0y, p1x, p1y), _point_segment(bx, by, p0x, p0y, p1x, p1y)),
+    )
+
+
+@nb.njit(cache=True)
+def _swept(traj, radii, robots, is_robot, active, segs, half, goals):  # pragma: no cover
+    n_sub = traj.shape[0] - 1
+    n_agents = traj.shape[1]
+    n_r = robots.shape[0]
+    d_human = np.full(n_r, np.inf)
+    d_wall = np.full(n_r, np.inf)
+    d_robot = np.full(n_r, np.inf)
+    d_goal = np.full(n_r, np.inf)
+    for r in range(n_r):
+        i = robots[r]
+        for j in range(n_agents):
+            if j == i or not active[j]:
+                continue
+            best = np.inf
+            for s in range(n_sub):
+                # relative motion is linear within a substep: closest approach in closed form
+                ax = traj[s, j, 0] - traj[s, i, 0]
+                ay = traj[s, j, 1] - traj[s, i, 1]
+                wx = traj[s + 1, j, 0] - traj[s + 1, i, 0] - ax
+                wy = traj[s + 1, j, 1] - traj[s + 1, i, 1] - ay
+                ww = wx * wx + wy * wy
+                t = 0.0
+                if ww > 0.0:
+                    t = min(max(-(ax * wx + ay * wy) / ww, 0.0), 1.0)
+                cx = ax + t * wx
+                cy = ay + t * wy
+                best = min(best, np.sqrt(cx * cx + cy * cy))
+            surface = best - radii[i] - radii[j]
+            if is_robot[j]:
+                d_robot[r] = min(d_robot[r], surface)
+            else:
+                d_human[r] = min(d_human[r], surface)
+        for k in range(segs.shape[0]):
+            for s in range(n_sub):
+                d = _segment_segment(
+                    traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1],
+                    segs[k, 0], segs[k, 1], segs[k, 2], segs[k, 3],
+                )
+                d_wall[r] = min(d_wall[r], d - radii[i] - half)
+        gx = goals[i, 0]
+        gy = goals[i, 1]
+        for s in range(n_sub):
+            d = _point_segment(gx, gy, traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1])
+            d_goal[r] = min(d_goal[r], d)
+    return d_human, d_wall, d_robot, d_goal
