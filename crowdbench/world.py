@@ -4,17 +4,27 @@ The space is the single source of truth for positions and contacts. Agents are k
 integer index (the scenario's order: robots first, then humans); names are the env's business.
 
 Control: every agent has a desired velocity, held for the control step ``dt``. The step is
-split into ``substeps`` pymunk steps; before each one the desired velocity of every body is
-written again in one bulk call (``pymunk.batch``), then pymunk's contact solver changes it
-where discs touch each other or a wall. So:
+split into ``substeps`` pymunk steps; before each one the world writes, in one bulk call
+(``pymunk.batch``), what brings every body to its desired velocity, and pymunk's contact
+solver then changes that velocity where discs touch each other or a wall. So:
 
 * humans and robots are physical bodies (mass ``human_mass`` / ``robot_mass``, no friction,
   no restitution): two humans that the planners drive into each other push each other apart
   instead of overlapping, and nobody walks through a wall;
-* writing the velocity at every substep, not once per control step, is what keeps a body from
-  tunnelling through a wall: between two solver passes it moves at most
-  ``v * dt / substeps`` (5 cm at 1 m/s with the defaults), far less than the disc radius plus
-  half the wall thickness, so the contact normal never flips.
+* chipmunk integrates positions *before* it solves contacts, so a velocity written before a
+  step would be used raw, contacts ignored. So before every substep the world writes a force
+  ``m (v_des - v) / h``, which brings the body to ``v_des`` inside the step *before* the
+  contact solver corrects it, and the next position update respects every contact. A body
+  that touched nothing in the last substep (its velocity is the one it was told) has its
+  new desired velocity written directly before the first substep too: it is reached at once,
+  as SPEC section 1 says. A contact that starts within that first substep is resolved one
+  substep late (an overlap of at most the relative speed times ``dt / substeps``);
+* a body moves at most ``v * dt / substeps`` between two solver passes (5 cm at 1 m/s with
+  the defaults), far less than the disc radius plus half the wall thickness, so the contact
+  normal never flips and nothing tunnels through a wall;
+* velocity control is an unbounded force: a crowd several rows deep that all push toward a
+  wall squeezes its front row into it by a few centimetres (measured, 5 substeps: 5 cm at
+  1 m/s, 10 cm at 2 m/s; 10 substeps halve it), never by more than a fraction of a radius.
 
 :meth:`World.step` returns the positions after every substep, from which
 :func:`swept_distances` computes distances over the whole step (closest approach of linear
@@ -54,6 +64,7 @@ class World:
         self.space = pymunk.Space()
         self.space.collision_slop = COLLISION_SLOP
         self.space.iterations = 20
+        self.masses = np.where(is_robot, spec.robot_mass, spec.human_mass).astype(float)
         self.bodies: list[pymunk.Body] = []
         self.shapes: list[pymunk.Circle] = []
         for i in range(n_agents):
@@ -68,12 +79,17 @@ class World:
         self._walls: list[pymunk.Segment] = []
         self._wall_key: bytes = b""
         self.segments = np.zeros((0, 4))
-        self._vel_buf = pb.Buffer()
+        self._write_buf = pb.Buffer()
         self._read_buf = pb.Buffer()
+        layout = pb.get_body_layout(BodyFields.POSITION | BodyFields.VELOCITY)
+        p0, v0 = layout[BodyFields.POSITION][0], layout[BodyFields.VELOCITY][0]
+        self._pos_cols = np.array([p0, p0 + 1])
+        self._vel_cols = np.array([v0, v0 + 1])
         self._map_native_order()
         self.active = np.ones(n_agents, dtype=bool)
         self.positions = np.zeros((n_agents, 2))
         self.velocities = np.zeros((n_agents, 2))
+        self._last_desired = np.zeros((n_agents, 2))
 
     def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
         """Place every disc at rest and set the walls for a new episode (m)."""
@@ -102,6 +118,7 @@ class World:
         self.active[:] = True
         self.positions = np.array(positions, dtype=float)
         self.velocities = np.zeros((self.n_agents, 2))
+        self._last_desired = np.zeros((self.n_agents, 2))
 
     def _map_native_order(self) -> None:
         """Map pymunk.batch's body order (which includes the static body) onto agent indices."""
@@ -114,7 +131,7 @@ class World:
             if body_id in index_of:
                 self._slot[index_of[body_id]] = slot
         assert (self._slot >= 0).all(), "a body is missing from the pymunk space"
-        self._vel_native = np.zeros((len(native_ids), 2))
+        self._native_buf = np.zeros((len(native_ids), 2))
 
     def deactivate(self, index: int) -> None:
         """Take agent ``index`` out of the world: it stops and nothing collides with it."""
@@ -128,24 +145,37 @@ class World:
         ``(substeps + 1, A, 2)``; :attr:`positions` and :attr:`velocities` are updated.
         """
         vel = np.where(self.active[:, None], desired, 0.0)
-        self._vel_native[self._slot] = vel
-        self._vel_buf.set_float_buf(self._vel_native.ravel())
         n = self.spec.substeps
         traj = np.empty((n + 1, self.n_agents, 2))
         traj[0] = self.positions
+        current = self.velocities
+        # a body whose last velocity is what it was told to do touches nothing: it takes its new
+        # velocity at once; one that contacts held back keeps its solved velocity for now
+        free = np.all(np.abs(current - self._last_desired) <= 1e-9, axis=1)
+        self._write(BodyFields.VELOCITY, np.where(free[:, None], vel, current))
         for s in range(n):
-            pb.set_space_bodies(self.space, BodyFields.VELOCITY, self._vel_buf)
+            # F = m (v_des - v) / h: velocity integration reaches v_des before the solver runs
+            start = np.where(free[:, None], vel, current) if s == 0 else current
+            self._write(BodyFields.FORCE, self.masses[:, None] * (vel - start) / self.substep)
             self.space.step(self.substep)
-            traj[s + 1] = self._read(BodyFields.POSITION)
+            traj[s + 1], current = self._read_state()
         self.positions = traj[-1].copy()
-        self.velocities = self._read(BodyFields.VELOCITY)
+        self.velocities = current
+        self._last_desired = vel
         return traj
 
-    def _read(self, field: BodyFields) -> np.ndarray:
+    def _write(self, field: BodyFields, values: np.ndarray) -> None:
+        self._native_buf[self._slot] = values
+        self._write_buf.set_float_buf(self._native_buf.ravel())
+        pb.set_space_bodies(self.space, field, self._write_buf)
+
+    def _read_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and velocities ``(A, 2)`` in one bulk read."""
         self._read_buf.clear()
-        pb.get_space_bodies(self.space, field, self._read_buf)
-        data = np.frombuffer(self._read_buf.float_buf(), dtype=np.float64).reshape(-1, 2)
-        return data[self._slot]
+        pb.get_space_bodies(self.space, BodyFields.POSITION | BodyFields.VELOCITY, self._read_buf)
+        data = np.frombuffer(self._read_buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        rows = data[self._slot]
+        return rows[:, self._pos_cols], rows[:, self._vel_cols]
 
 
 def swept_distances(

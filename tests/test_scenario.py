@@ -1,0 +1,127 @@
+"""Suite YAML validation and episode generation (SPEC section 2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from crowdbench.config import ConfigError
+from crowdbench.scenario import CircleCrossing, load, resolve_scenario, shipped_suites
+
+GOOD = """\
+name: t
+layout: {type: circle_crossing, radius: 4.0}
+humans: {count: 5, planner: linear}
+"""
+
+# (file text, the fragments the one-line error must contain)
+BAD = {
+    "unknown_top_key": (GOOD + "speed: 3\n", ["speed", "unknown key", "allowed:"]),
+    "negative_radius": (
+        GOOD.replace("{count: 5, planner: linear}", "{count: 5, radius: -0.3}"),
+        ["humans[0].radius", "must be > 0.0"],
+    ),
+    "wrong_type": (GOOD.replace("count: 5", "count: five"), ["humans[0].count", "integer"]),
+    "too_many_humans": (GOOD.replace("count: 5", "count: 60"), ["humans", "do not fit"]),
+    "overlapping_robots": (
+        GOOD + "robots: [{start: [0, -4]}, {start: [0.1, -4]}]\n",
+        ["robots[1].start", "overlaps"],
+    ),
+    "missing_layout_type": (GOOD.replace("type: circle_crossing, ", ""), ["layout.type"]),
+    "unknown_layout": (
+        GOOD.replace("circle_crossing", "spiral"),
+        ["layout.type", "circle_crossing", "spiral"],
+    ),
+    "bad_syntax": (GOOD + "world: {dt: [0.25\n", ["line", "invalid YAML"]),
+    "top_is_list": ("- name: t\n", ["<top>", "mapping"]),
+    "nan_value": (GOOD + "world: {dt: .nan}\n", ["world.dt", "finite"]),
+    "nested_unknown": (GOOD + "world: {dtt: 0.1}\n", ["world.dtt", "allowed: dt"]),
+    "start_is_goal": (GOOD + "robots: [{start: [0, 4], goal: [0, 4]}]\n", ["robots[0]", "goal"]),
+    "negative_time_limit": (GOOD + "world: {time_limit: -5}\n", ["world.time_limit", "> 0.0"]),
+    "huge_count": (GOOD.replace("count: 5", "count: 100000000"), ["humans[0].count", "<= 1000"]),
+    "missing_name": (GOOD.replace("name: t\n", ""), ["name", "missing required key"]),
+    "bad_bool": (GOOD + "robot_visible: maybe\n", ["robot_visible", "true or false"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_yaml_gives_one_clear_line(tmp_path, case):
+    text, fragments = BAD[case]
+    path = tmp_path / f"{case}.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load(path)
+    message = str(info.value)
+    assert message.startswith(str(path)), message
+    assert "\n" not in message
+    for fragment in fragments:
+        assert fragment in message, (fragment, message)
+
+
+def test_non_utf8_and_missing_file(tmp_path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes(GOOD.encode() + b"description: caf\xe9\n")
+    with pytest.raises(ConfigError, match="not UTF-8"):
+        load(path)
+    with pytest.raises(ConfigError, match="no such file"):
+        load(tmp_path / "absent.yaml")
+
+
+@pytest.mark.parametrize("name", sorted(shipped_suites()))
+def test_shipped_suites_load_and_generate(name):
+    spec = resolve_scenario(name)
+    ep = spec.episode(0, 0)
+    assert ep.positions.shape == (spec.n_robots + spec.n_humans, 2)
+    # no two discs overlap at the start
+    d = np.hypot(*(ep.positions[:, None] - ep.positions[None]).transpose(2, 0, 1))
+    np.fill_diagonal(d, np.inf)
+    assert (d >= ep.radii[:, None] + ep.radii[None]).all()
+
+
+def test_published_suites_match_spec():
+    low, high = resolve_scenario("low_density"), resolve_scenario("high_density")
+    for spec, n, radius, tau in ((low, 5, 4.0, 0.05), (high, 20, 6.0, 0.1)):
+        assert spec.n_humans == n
+        assert isinstance(spec.layout, CircleCrossing) and spec.layout.radius == radius
+        assert spec.scoring.tau_S == tau
+        assert spec.robots[0].start == (0.0, -4.0) and spec.robots[0].goal == (0.0, 4.0)
+        assert spec.robots[0].radius == 0.3 and spec.humans[0].radius == 0.3
+        assert spec.world.dt == 0.25 and spec.world.time_limit == 50.0
+        assert (spec.protocol.seeds, spec.protocol.episodes) == (10, 500)
+        assert spec.robots[0].sensing_range == 5.0 and not spec.robot_visible
+        assert spec.humans[0].planner.name == "orca"
+
+
+def test_episode_is_a_pure_function_of_seed_and_index():
+    spec = resolve_scenario("high_density")
+    a, b = spec.episode(3, 17), spec.episode(3, 17)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.goals, b.goals)
+    spec.episode(3, 16)  # drawing another episode first changes nothing
+    np.testing.assert_array_equal(spec.episode(3, 17).positions, a.positions)
+    assert not np.array_equal(spec.episode(4, 17).positions, a.positions)
+    assert not np.array_equal(spec.episode(3, 18).positions, a.positions)
+
+
+def test_circle_crossing_goals_are_antipodal():
+    ep = resolve_scenario("low_density").episode(0, 5)
+    np.testing.assert_allclose(ep.goals[1:], -ep.positions[1:])
+    r = np.hypot(*ep.positions[1:].T)
+    assert np.all(np.abs(r - 4.0) <= math.sqrt(2) * 0.25 + 1e-9)
+
+
+def test_randomised_humans_stay_in_range():
+    spec = resolve_scenario("high_density").replace(
+        humans=[{"count": 12, "radius_range": [0.3, 0.5], "v_pref_range": [0.5, 1.5]}]
+    )
+    ep = spec.episode(1, 2)
+    assert ((ep.radii[1:] >= 0.3) & (ep.radii[1:] <= 0.5)).all()
+    assert ((ep.v_max[1:] >= 0.5) & (ep.v_max[1:] <= 1.5)).all()
+    assert len(set(ep.radii[1:].round(6))) > 1
+
+
+def test_scenario_replace_validates():
+    with pytest.raises(ConfigError, match="world.dt"):
+        resolve_scenario("low_density").replace(world={"dt": -1.0})
