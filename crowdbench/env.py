@@ -56,7 +56,8 @@ class CrowdEnv(ParallelEnv):
                 :class:`Scenario`.
             seed: default seed of the first ``reset``.
             render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
-            controlled: ``"robots"`` (default), ``"all"``, or the agent names the user drives.
+            controlled: ``"robots"`` (default: every robot the scenario gives no planner),
+                ``"all"``, or the agent names the user drives.
             robot_planner: drives the robots that are neither controlled nor given a planner by
                 the scenario.
             **overrides: top-level scenario fields to replace (validated), e.g.
@@ -70,8 +71,8 @@ class CrowdEnv(ParallelEnv):
         self.scenario = spec
         self.render_mode = render_mode
         self.possible_agents_all = spec.agent_names
-        if controlled == "robots":
-            names = [n for n in self.possible_agents_all if n.startswith("robot_")]
+        if controlled == "robots":  # the robots the scenario gives no planner of their own
+            names = [f"robot_{i}" for i, r in enumerate(spec.robots) if r.planner is None]
         elif controlled == "all":
             names = list(self.possible_agents_all)
         elif isinstance(controlled, str):
