@@ -68,8 +68,8 @@ def run_planner(planner: Planner, worlds: list[World], steps: int) -> tuple[floa
     sensing = planner.sensing()
     w, n = len(worlds), worlds[0].position.shape[0]
     planner.reset(w * n, DT)
-    pos = [world.position.copy() for world in worlds]
-    vel = [np.zeros_like(p) for p in pos]
+    pos = np.stack([world.position for world in worlds])  # (W, n, 2)
+    vel = np.zeros_like(pos)
     heading = np.zeros(n, dtype=np.float32)
     observers = np.arange(n)
     sensing_range = np.full(n, sensing.range, dtype=np.float32)
@@ -80,8 +80,15 @@ def run_planner(planner: Planner, worlds: list[World], steps: int) -> tuple[floa
         t0 = time.perf_counter()
         per_world = [
             observe(
-                pos[i], vel[i], wd.goal, wd.v_max, heading, wd.radius, observers,
-                sensing_range, sensing.max_neighbors,
+                pos[i],
+                vel[i],
+                wd.goal,
+                wd.v_max,
+                heading,
+                wd.radius,
+                observers,
+                sensing_range,
+                sensing.max_neighbors,
             )
             for i, wd in enumerate(worlds)
         ]
@@ -91,14 +98,12 @@ def run_planner(planner: Planner, worlds: list[World], steps: int) -> tuple[floa
             obs = {k: np.concatenate([o[k] for o in per_world]) for k in per_world[0]}
         t1 = time.perf_counter()
         out = planner.act(obs)
-        for i in range(w):
-            v = out[i * n : (i + 1) * n]
-            pos[i] = pos[i] + v * dt  # RVO2's Agent::update, float32
-            vel[i] = v
+        vel = out.reshape(w, n, 2)
+        pos = pos + vel * dt  # RVO2's Agent::update, float32
         t2 = time.perf_counter()
         t_obs += t1 - t0
         t_act += t2 - t1
-        history.append((np.concatenate(pos), out))
+        history.append((pos.reshape(w * n, 2), out))
     return t_obs, t_act, history
 
 
@@ -117,8 +122,14 @@ def run_rvo2(worlds: list[World], steps: int, params: object) -> tuple[float, li
         sim.set_time_step(DT)
         for i in range(wd.position.shape[0]):
             sim.add_agent(
-                wd.position[i].tolist(), p.neighbor_dist, p.max_neighbors, p.time_horizon,
-                p.time_horizon_obst, float(wd.radius[i]), float(wd.v_max[i]), (0.0, 0.0),
+                wd.position[i].tolist(),
+                p.neighbor_dist,
+                p.max_neighbors,
+                p.time_horizon,
+                p.time_horizon_obst,
+                float(wd.radius[i]),
+                float(wd.v_max[i]),
+                (0.0, 0.0),
             )
         sims.append(sim)
     n = worlds[0].position.shape[0]

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -26,8 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from crowdbench.observation import observe
-from planners.social_force import SocialForce
+# the repository root first: from bench/, ``planners`` would be bench/planners.py
+_ROOT = str(Path(__file__).resolve().parents[1])
+if sys.path[:1] != [_ROOT]:
+    sys.path.insert(0, _ROOT)
+
+from crowdbench.observation import observe  # noqa: E402
+from planners.social_force import SocialForce  # noqa: E402
 
 DT = 0.25  # s: SPEC section 1's control step, also given to pysocialforce as step_width
 STEPS = 40  # control steps per timed run (10 s of simulated time)

@@ -8,8 +8,9 @@ no room, the velocity that least violates the agent lines while keeping the obst
 (``linearProgram3``).
 
 The port keeps RVO2's float32 arithmetic in RVO2's operation order (``v / s`` is ``v * (1/s)``,
-``normalize(v)`` is ``v * (1/|v|)``, no fused multiply-add), so that on agent-only scenes it
-gives RVO2's velocities bit for bit (``tests/test_orca.py`` checks it against ``pyrvo``).
+``normalize(v)`` is ``v * (1/|v|)``, no fused multiply-add), so that it gives RVO2's velocities
+bit for bit on agent-only scenes and among axis-aligned walls, and within float32 rounding
+among oblique walls (``tests/test_orca.py`` checks both against ``pyrvo``).
 
 Deviations from RVO2, all about obstacles, because a planner sees walls only as the segments of
 its observation, relative to itself:
@@ -34,6 +35,7 @@ by tree order.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -54,9 +56,12 @@ class ORCAParams:
     """Parameters of ORCA, RVO2's agent parameters plus the reciprocal share.
 
     The defaults are SPEC section 7's (RVO2's example values): neighbours within 10 m, at most
-    10 of them, a 5 s horizon for agents and for obstacles; each agent takes half of the
+    10 of them, a 5 s horizon for agents and for obstacles. Each agent takes half of the
     avoidance (``responsibility`` 0.5), as RVO2 does, which is right when every agent runs
-    ORCA. The robot of the invisible-robot suites must take all of it (``orca_full``).
+    ORCA, and no ``safety_margin``, so that humans are RVO2 agents exactly. The robot of the
+    invisible-robot suites must take all of the avoidance (:class:`ORCAFullParams`).
+    ``max_obstacles`` 16 holds the walls of the shipped scenes around any agent; RVO2 itself
+    has no cap (an agent then ignores walls beyond the 16 nearest).
     """
 
     neighbor_dist: float = param(
@@ -113,6 +118,19 @@ class ORCA(Planner):
 
     Params = ORCAParams
 
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        p = self.params
+        # the kernel's scalar arguments, float32 as RVO2 stores them
+        self._constants = (
+            np.float32(p.neighbor_dist),
+            p.max_neighbors,
+            np.float32(p.time_horizon),
+            np.float32(p.time_horizon_obst),
+            np.float32(p.responsibility),
+            np.float32(p.safety_margin),
+        )
+
     def sensing(self) -> Sensing:
         """RVO2's neighbourhood: ``max_neighbors`` agents within ``neighbor_dist``."""
         p = self.params
@@ -130,7 +148,6 @@ class ORCA(Planner):
             segment_mask = np.zeros((n, 0), dtype=np.float32)
         else:
             segment_mask = obs["obstacle_mask"]
-        p = self.params
         out = np.empty((n, 2), dtype=np.float32)
         orca_velocities(
             _f32(obs["velocity"]),
@@ -143,12 +160,7 @@ class ORCA(Planner):
             _f32(obs["neighbor_mask"]),
             _f32(segments),
             _f32(segment_mask),
-            np.float32(p.neighbor_dist),
-            p.max_neighbors,
-            np.float32(p.time_horizon),
-            np.float32(p.time_horizon_obst),
-            np.float32(p.responsibility),
-            np.float32(p.safety_margin),
+            *self._constants,
             np.float32(self.dt),
             out,
         )
@@ -259,9 +271,7 @@ def orca_velocities(
             else:
                 p1x, p1y = segments[r, m, 2], segments[r, m, 3]
                 p2x, p2y = segments[r, m, 0], segments[r, m, 1]
-            n_lines = _obstacle_line(
-                p1x, p1y, p2x, p2y, vx, vy, rad, inv_tho, lines, n_lines
-            )
+            n_lines = _obstacle_line(p1x, p1y, p2x, p2y, vx, vy, rad, inv_tho, lines, n_lines)
         num_obst_lines = n_lines
 
         for k in range(k_max):
@@ -339,7 +349,18 @@ def orca_velocities(
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _obstacle_line(p1x, p1y, p2x, p2y, vx, vy, rad, inv_tho, lines, n_lines):  # pragma: no cover
+def _obstacle_line(
+    p1x: np.float32,
+    p1y: np.float32,
+    p2x: np.float32,
+    p2y: np.float32,
+    vx: np.float32,
+    vy: np.float32,
+    rad: np.float32,
+    inv_tho: np.float32,
+    lines: np.ndarray,
+    n_lines: int,
+) -> int:  # pragma: no cover - compiled
     """Append the ORCA line of obstacle edge p1 -> p2 (relative, m); return the line count.
 
     RVO2's obstacle loop body for a 2-vertex obstacle: vertex 1 is ``obstacle1`` (direction
@@ -513,7 +534,15 @@ def _obstacle_line(p1x, p1y, p2x, p2y, vx, vy, rad, inv_tho, lines, n_lines):  #
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _push(lines, n_lines, dir_x, dir_y, point_x, point_y):  # pragma: no cover - compiled
+def _push(
+    lines: np.ndarray,
+    n_lines: int,
+    dir_x: np.float32,
+    dir_y: np.float32,
+    point_x: np.float32,
+    point_y: np.float32,
+) -> int:  # pragma: no cover - compiled
+    """Write line ``n_lines`` (direction, point) of ``lines``; return the new line count."""
     lines[n_lines, 0] = dir_x
     lines[n_lines, 1] = dir_y
     lines[n_lines, 2] = point_x
@@ -523,8 +552,15 @@ def _push(lines, n_lines, dir_x, dir_y, point_x, point_y):  # pragma: no cover -
 
 @nb.njit(cache=True, error_model="numpy")
 def _linear_program1(
-    lines, line_no, radius, opt_x, opt_y, direction_opt, res_x, res_y
-):  # pragma: no cover - compiled
+    lines: np.ndarray,
+    line_no: int,
+    radius: np.float32,
+    opt_x: np.float32,
+    opt_y: np.float32,
+    direction_opt: bool,
+    res_x: np.float32,
+    res_y: np.float32,
+) -> tuple[bool, np.float32, np.float32]:  # pragma: no cover - compiled
     """RVO2 linearProgram1: optimum on line ``line_no`` within earlier lines and the disc.
 
     Returns ``(ok, x, y)``; on failure the result is left unchanged.
@@ -572,7 +608,14 @@ def _linear_program1(
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _linear_program2(lines, n_lines, radius, opt_x, opt_y, direction_opt):  # pragma: no cover
+def _linear_program2(
+    lines: np.ndarray,
+    n_lines: int,
+    radius: np.float32,
+    opt_x: np.float32,
+    opt_y: np.float32,
+    direction_opt: bool,
+) -> tuple[int, np.float32, np.float32]:  # pragma: no cover - compiled
     """RVO2 linearProgram2: returns ``(failed line or n_lines, x, y)``."""
     if direction_opt:
         # the optimisation velocity is a unit direction here
@@ -601,8 +644,15 @@ def _linear_program2(lines, n_lines, radius, opt_x, opt_y, direction_opt):  # pr
 
 @nb.njit(cache=True, error_model="numpy")
 def _linear_program3(
-    lines, n_lines, num_obst_lines, begin_line, radius, res_x, res_y, proj
-):  # pragma: no cover - compiled
+    lines: np.ndarray,
+    n_lines: int,
+    num_obst_lines: int,
+    begin_line: int,
+    radius: np.float32,
+    res_x: np.float32,
+    res_y: np.float32,
+    proj: np.ndarray,
+) -> tuple[np.float32, np.float32]:  # pragma: no cover - compiled
     """RVO2 linearProgram3: minimise the largest violation of the agent lines.
 
     The obstacle lines (the first ``num_obst_lines``) stay hard constraints. Returns ``(x, y)``.

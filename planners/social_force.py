@@ -30,11 +30,12 @@ Choices (each a field of :class:`SocialForceParams`):
   sense velocities, not the neighbour's desired direction ``e_b`` (the paper assumes a
   pedestrian walks along ``e_b``, which makes the two equal).
 * **Keep right.** A head-on pair on one line is a symmetric equilibrium of the model: all
-  forces lie on that line, both walkers brake and stand face to face for ever. The summed
+  forces lie on that line, both walkers brake and jostle face to face, never passing. The summed
   agent repulsion is therefore turned counter-clockwise by ``side_bias`` degrees, which
-  sends each walker to its right of an oncoming one (a right-hand passing convention, as
-  observed in Helbing & Molnar's own discussion of lane formation). ``side_bias=0`` is the
-  paper's model.
+  sends each walker to its right of an oncoming one (a keep-right passing convention). At
+  5 deg the push away from a neighbour keeps ``cos 5 deg = 99.6 %`` of its size and gains a
+  sideways part of ``sin 5 deg = 8.7 %``; a small angle is enough to break the tie (0.5 deg
+  is, in the head-on test of ``tests/test_social_force.py``). ``side_bias=0`` is the paper's model.
 * **Integration.** The planner returns a desired velocity for the next control step,
   ``v_new = clip(v + dt F, v_max)`` (explicit Euler on the velocity, ``dt`` from
   :meth:`Planner.reset`), which the environment holds for ``dt``; the position update is

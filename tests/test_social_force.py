@@ -231,10 +231,12 @@ def _walk(planner, pos, goal, steps, segments=None):
         pos = pos + vel * DT
 
 
-def test_head_on_pair_passes_without_contact_and_reaches_goals():
+@pytest.mark.parametrize("side_bias", [5.0, 0.5])
+def test_head_on_pair_passes_without_contact_and_reaches_goals(side_bias):
     goal = np.array([[4.0, 0.0], [-4.0, 0.0]])
     gaps, lateral = [], []
-    for pos, vel in _walk(SocialForce(), [[-4, 0], [4, 0]], goal, steps=80):
+    planner = SocialForce(side_bias=side_bias)
+    for pos, vel in _walk(planner, [[-4, 0], [4, 0]], goal, steps=80):
         gaps.append(_min_gap_over_step(pos, vel, DT))
         if abs(pos[0, 0] - pos[1, 0]) < 1.0:
             lateral.append(pos[0, 1])

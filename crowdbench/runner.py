@@ -1,0 +1,379 @@
+"""Suite runner: planners x seeds x episodes, in worker processes, appended to a results file.
+
+Every planner meets exactly the same scenes: episode ``k`` of seed ``s`` depends on ``(s, k)``
+alone (SPEC section 2), so results do not depend on the number of workers or on the order in
+which episodes finish. Each finished episode is appended to ``OUT/results.jsonl`` as one JSON
+line, written with a single ``write`` on a file opened for appending, then flushed to disk: a
+killed run leaves whole lines only (a torn last line from an older crash is reported and
+skipped), and a run started again with the same arguments skips what is already there.
+
+Results files are data: JSON only, never executed nor unpickled.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fcntl
+import json
+import math
+import multiprocessing as mp
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import crowdbench
+from crowdbench.planner import Planner
+from crowdbench.registry import make_planner
+from crowdbench.scenario import PlannerRef, Scenario, from_dict
+from crowdbench.sim import CrowdSim, PlannerError
+
+RESULTS_NAME = "results.jsonl"
+ROUND_DIGITS = 5  # positions and distances are stored to 10 micrometres
+FORMAT_VERSION = 1
+
+
+class ResultsError(ValueError):
+    """A results file is unreadable, torn beyond the last line, or mixes definitions."""
+
+
+def code_version() -> dict[str, str]:
+    """The package version and, where the code is a git checkout, its commit (``+dirty``)."""
+    root = Path(__file__).resolve().parent.parent
+    commit = "unknown"
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
+        )
+        if out.returncode == 0:
+            commit = out.stdout.strip()
+            dirty = subprocess.run(
+                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True, text=True, timeout=5,
+            )
+            if dirty.stdout.strip():
+                commit += "+dirty"
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"version": crowdbench.__version__, "commit": commit}
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerChoice:
+    """The planner under test: registered name or ``"pkg.mod:Class"``, with parameters."""
+
+    name: str
+    params: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        """Row name in results and leaderboards: the name, plus any parameters given."""
+        if not self.params:
+            return self.name
+        inner = ",".join(f"{k}={v}" for k, v in sorted(self.params.items()))
+        return f"{self.name}({inner})"
+
+    def build(self) -> Planner:
+        """A fresh instance."""
+        return make_planner(self.name, **self.params)
+
+
+def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
+    """``"orca"``, ``"orca:time_horizon=2"`` style strings, or refs, to a :class:`PlannerChoice`.
+
+    Parameters after the first ``"="``-bearing part are ``key=value`` pairs separated by
+    commas, values parsed as YAML scalars (``2`` is an int, ``2.0`` a float, ``true`` a bool).
+    """
+    if isinstance(text, PlannerChoice):
+        return text
+    if isinstance(text, PlannerRef):
+        return PlannerChoice(text.name, dict(text.params))
+    import yaml
+
+    name, params = text, {}
+    if "=" in text:
+        head, _, tail = text.partition("=")
+        name, _, first_key = head.rpartition(":") if ":" in head else ("", "", head)
+        if not name:
+            raise ValueError(f"planner {text!r}: give parameters as NAME:key=value,key=value")
+        pairs = (first_key + "=" + tail).split(",")
+        for pair in pairs:
+            key, sep, value = pair.partition("=")
+            if not sep or not key.strip():
+                raise ValueError(f"planner {text!r}: bad parameter {pair!r} (expected key=value)")
+            params[key.strip()] = yaml.safe_load(value)
+    return PlannerChoice(name, params)
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One episode to play."""
+
+    planner: int  # index into the run's planner list
+    seed: int
+    episode: int
+
+
+def episode_record(
+    sim: CrowdSim,
+    scenario: Scenario,
+    choice: PlannerChoice,
+    planner: Planner,
+    seed: int,
+    k: int,
+) -> list[dict[str, Any]]:
+    """Play episode ``k`` of ``seed`` with ``planner`` driving the robots; one record a robot."""
+    sim.reset(seed, k)
+    n_r = sim.n_robots
+    positions = [sim.positions[:n_r].copy()]
+    distances: list[np.ndarray] = []
+    reason = None
+    try:
+        while not sim.done:
+            obs = sim.observations()
+            res = sim.step(sim.planned(obs))
+            positions.append(sim.positions[:n_r].copy())
+            distances.append(np.where(res.was_active, res.d_human, np.nan))
+    except PlannerError as exc:
+        reason = str(exc)
+    pos = np.stack(positions, axis=1)  # (R, T+1, 2)
+    dist = np.stack(distances, axis=1) if distances else np.zeros((n_r, 0))
+    records = []
+    for r in range(n_r):
+        outcome = sim.robot_outcome[r] if reason is None else "planner_error"
+        # a robot's track ends when it is done: it no longer moves
+        steps = int(np.sum(~np.isnan(dist[r]))) if reason is None else dist.shape[1]
+        robot = scenario.robots[r]
+        records.append(
+            {
+                "kind": "episode",
+                "format": FORMAT_VERSION,
+                "suite": scenario.name,
+                "scenario_hash": scenario.digest(),
+                "planner": choice.label,
+                "planner_name": choice.name,
+                "planner_params": planner.params_dict(),
+                "training": getattr(planner, "training_scenario", None),
+                "seed": seed,
+                "episode": k,
+                "robot": r,
+                "outcome": outcome,
+                "reason": reason,
+                "time": float(sim.robot_time[r]) if reason is None else sim.time,
+                "optimal_time": math.dist(robot.start, robot.goal) / robot.v_max,
+                "positions": np.round(pos[r, : steps + 1], ROUND_DIGITS).tolist(),
+                "distances": [
+                    None if not math.isfinite(d) else round(float(d), ROUND_DIGITS)
+                    for d in dist[r, :steps]
+                ],
+            }
+        )
+    return records
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(scenario_dict: dict, choices: list[PlannerChoice]) -> None:
+    _WORKER["scenario"] = from_dict(scenario_dict, "<run>")
+    _WORKER["choices"] = choices
+    _WORKER["sims"] = {}
+
+
+def _play(job: Job) -> list[dict[str, Any]]:
+    scenario: Scenario = _WORKER["scenario"]
+    choice: PlannerChoice = _WORKER["choices"][job.planner]
+    sims = _WORKER["sims"]
+    if job.planner not in sims:
+        planner = choice.build()
+        sims[job.planner] = (CrowdSim(scenario, robot_planner=planner), planner)
+    sim, planner = sims[job.planner]
+    return episode_record(sim, scenario, choice, planner, job.seed, job.episode)
+
+
+def read_results(path: Path, *, warn: Any = None) -> list[dict[str, Any]]:
+    """Every record of a results file; a torn last line is skipped (and reported via ``warn``).
+
+    Raises :class:`ResultsError` for a malformed line anywhere but at the end.
+    """
+    records = []
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ResultsError(f"{path}: no such results file") from None
+    lines = data.split(b"\n")
+    for n, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line.decode("utf-8"))
+            if not isinstance(rec, dict) or rec.get("kind") != "episode":
+                raise ValueError("not an episode record")
+        except (ValueError, UnicodeDecodeError) as exc:
+            torn = n == len(lines) or (n == len(lines) - 1 and not lines[-1])
+            if torn and not data.endswith(b"\n"):
+                if warn is not None:
+                    warn(f"{path}: line {n}: torn last line (an interrupted write) skipped")
+                continue
+            raise ResultsError(f"{path}: line {n}: not a crowdbench episode record: {exc}") from None
+        records.append(rec)
+    return records
+
+
+def _truncate_torn_tail(path: Path) -> None:
+    """Drop a torn last line so that appending starts on a fresh line."""
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        cut = data.rfind(b"\n") + 1
+        with path.open("r+b") as fh:
+            fh.truncate(cut)
+
+
+def done_keys(records: Iterable[dict[str, Any]], digest: str) -> set[tuple[str, int, int]]:
+    """``(planner label, seed, episode)`` already in the results for scenario ``digest``."""
+    return {
+        (r["planner"], int(r["seed"]), int(r["episode"]))
+        for r in records
+        if r.get("scenario_hash") == digest
+    }
+
+
+def run_suite(
+    scenario: Scenario,
+    planners: Sequence[str | PlannerChoice],
+    out: str | Path,
+    *,
+    seeds: int | None = None,
+    episodes: int | None = None,
+    first_seed: int | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    chunk: int = 4,
+) -> Path:
+    """Run ``planners`` on ``scenario`` and append every episode to ``out/results.jsonl``.
+
+    Args:
+        scenario: the suite.
+        planners: names (``"orca"``, ``"orca:time_horizon=2.0"``) or choices.
+        out: output folder (created); a run resumes what it finds there.
+        seeds, episodes, first_seed: override the suite's protocol.
+        workers: worker processes (default: every core; 1 runs in this process).
+        progress: show a progress bar (episodes done, rate, ETA) on stderr.
+        chunk: episodes handed to a worker at a time.
+
+    Returns the results file.
+    """
+    choices = [parse_planner(p) for p in planners]
+    labels = [c.label for c in choices]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"a planner is listed twice: {labels}")
+    for c in choices:
+        c.build()  # fail now, in the parent, on an unknown planner or a bad parameter
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / RESULTS_NAME
+    n_seeds = seeds if seeds is not None else scenario.protocol.seeds
+    n_eps = episodes if episodes is not None else scenario.protocol.episodes
+    s0 = first_seed if first_seed is not None else scenario.protocol.first_seed
+    digest = scenario.digest()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise ResultsError(f"{path}: another run is writing to this results file") from None
+    _write_manifest(out, scenario)
+    _truncate_torn_tail(path)
+    have = done_keys(read_results(path), digest)
+    jobs = [
+        Job(p, s, k)
+        for p, c in enumerate(choices)
+        for s in range(s0, s0 + n_seeds)
+        for k in range(n_eps)
+        if (c.label, s, k) not in have
+    ]
+    total = len(choices) * n_seeds * n_eps
+    workers = workers or os.cpu_count() or 1
+    bar = _progress(total, total - len(jobs), progress, f"{scenario.name}")
+    try:
+        for records in _execute(scenario, choices, jobs, workers, chunk):
+            blob = b"".join(json.dumps(r, separators=(",", ":")).encode() + b"\n" for r in records)
+            os.write(fd, blob)  # one write of whole lines: O_APPEND keeps them whole
+            os.fsync(fd)
+            bar.update(1)
+    finally:
+        os.close(fd)
+        bar.close()
+    return path
+
+
+def _execute(
+    scenario: Scenario, choices: list[PlannerChoice], jobs: list[Job], workers: int, chunk: int
+) -> Iterator[list[dict[str, Any]]]:
+    if not jobs:
+        return
+    spec = scenario.to_dict()
+    if workers <= 1:
+        _init_worker(spec, choices)
+        for job in jobs:
+            yield _play(job)
+        return
+    # fork: workers start at once and need no `if __name__ == "__main__"` guard in scripts
+    ctx = mp.get_context("fork")
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(spec, choices)) as pool:
+        yield from pool.imap_unordered(_play, jobs, chunksize=chunk)
+
+
+def _write_manifest(out: Path, scenario: Scenario) -> None:
+    """Keep every scenario definition a results file refers to, by hash, beside it."""
+    path = out / "scenarios.json"
+    known: dict[str, Any] = {}
+    if path.exists():
+        try:
+            known = json.loads(path.read_text())
+        except ValueError:
+            raise ResultsError(f"{path}: unreadable scenario manifest") from None
+    known[scenario.digest()] = {"definition": scenario.to_dict(), "code": code_version()}
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(known, indent=1, sort_keys=True))
+    os.replace(tmp, path)
+
+
+def _progress(total: int, done: int, enabled: bool, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        initial=done,
+        disable=not enabled,
+        desc=desc,
+        unit="ep",
+        file=sys.stderr,
+        dynamic_ncols=True,
+        smoothing=0.05,
+    )
+
+
+def load_manifest(folder: Path) -> dict[str, Any]:
+    """The scenario definitions (by hash) written beside a results file."""
+    path = folder / "scenarios.json"
+    if not path.exists():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except ValueError:
+        raise ResultsError(f"{path}: unreadable scenario manifest") from None
+
+
+def timed(fn: Any) -> tuple[Any, float]:
+    """Call ``fn()`` and return its value and the wall time it took (s)."""
+    t0 = time.perf_counter()
+    value = fn()
+    return value, time.perf_counter() - t0
