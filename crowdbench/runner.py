@@ -126,6 +126,7 @@ def episode_record(
     planner: Planner,
     seed: int,
     k: int,
+    code: dict[str, str] | None = None,
 ) -> list[dict[str, Any]]:
     """Play episode ``k`` of ``seed`` with ``planner`` driving the robots; one record a robot."""
     sim.reset(seed, k)
@@ -159,6 +160,7 @@ def episode_record(
                 "planner_name": choice.name,
                 "planner_params": planner.params_dict(),
                 "training": getattr(planner, "training_scenario", None),
+                "code": code or {},
                 "seed": seed,
                 "episode": k,
                 "robot": r,
@@ -179,7 +181,8 @@ def episode_record(
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(scenario_dict: dict, choices: list[PlannerChoice]) -> None:
+def _init_worker(scenario_dict: dict, choices: list[PlannerChoice], code: dict) -> None:
+    _WORKER["code"] = code
     _WORKER["scenario"] = from_dict(scenario_dict, "<run>")
     _WORKER["choices"] = choices
     _WORKER["sims"] = {}
@@ -193,7 +196,7 @@ def _play(job: Job) -> list[dict[str, Any]]:
         planner = choice.build()
         sims[job.planner] = (CrowdSim(scenario, robot_planner=planner), planner)
     sim, planner = sims[job.planner]
-    return episode_record(sim, scenario, choice, planner, job.seed, job.episode)
+    return episode_record(sim, scenario, choice, planner, job.seed, job.episode, _WORKER["code"])
 
 
 def read_results(path: Path, *, warn: Any = None) -> list[dict[str, Any]]:
@@ -320,14 +323,15 @@ def _execute(
     if not jobs:
         return
     spec = scenario.to_dict()
+    code = code_version()
     if workers <= 1:
-        _init_worker(spec, choices)
+        _init_worker(spec, choices, code)
         for job in jobs:
             yield _play(job)
         return
     # fork: workers start at once and need no `if __name__ == "__main__"` guard in scripts
     ctx = mp.get_context("fork")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(spec, choices)) as pool:
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(spec, choices, code)) as pool:
         yield from pool.imap_unordered(_play, jobs, chunksize=chunk)
 
 

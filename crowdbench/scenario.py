@@ -221,7 +221,9 @@ class CircleCrossing(Layout):
 
     kind: ClassVar[str] = "circle_crossing"
     radius: float = param(4.0, unit="m", gt=0.0, le=500.0, doc="circle radius")
-    jitter: float = param(0.5, unit="m", ge=0.0, le=10.0, doc="start noise, uniform in +-jitter/2")
+    jitter: float = param(
+        1.0, unit="m", ge=0.0, le=10.0, doc="start noise, uniform in +-jitter/2 (CrowdNav: 1.0)"
+    )
     gap: float = param(0.2, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
 
     def place(

@@ -61,24 +61,9 @@ class World:
         self.spec = spec
         self.n_agents = n_agents
         self.substep = spec.dt / spec.substeps
-        self.space = pymunk.Space()
-        self.space.collision_slop = COLLISION_SLOP
-        self.space.iterations = 20
         self.masses = np.where(is_robot, spec.robot_mass, spec.human_mass).astype(float)
-        self.bodies: list[pymunk.Body] = []
-        self.shapes: list[pymunk.Circle] = []
-        for i in range(n_agents):
-            mass = spec.robot_mass if is_robot[i] else spec.human_mass
-            body = pymunk.Body(mass, float("inf"))
-            shape = pymunk.Circle(body, 0.3)
-            shape.friction = 0.0
-            shape.elasticity = 0.0
-            self.space.add(body, shape)
-            self.bodies.append(body)
-            self.shapes.append(shape)
-        self._walls: list[pymunk.Segment] = []
-        self._wall_key: bytes = b""
         self.segments = np.zeros((0, 4))
+        self._build_space(np.zeros((n_agents, 2)), np.full(n_agents, 0.3), self.segments)
         self._write_buf = pb.Buffer()
         self._read_buf = pb.Buffer()
         layout = pb.get_body_layout(BodyFields.POSITION | BodyFields.VELOCITY)
@@ -91,29 +76,37 @@ class World:
         self.velocities = np.zeros((n_agents, 2))
         self._last_desired = np.zeros((n_agents, 2))
 
-    def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
-        """Place every disc at rest and set the walls for a new episode (m)."""
-        for i, body in enumerate(self.bodies):
+    def _build_space(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
+        """A fresh space: nothing (cached contacts, warm-start impulses) survives an episode."""
+        self.space = pymunk.Space()
+        self.space.collision_slop = COLLISION_SLOP
+        self.space.iterations = 20
+        self.bodies: list[pymunk.Body] = []
+        self.shapes: list[pymunk.Circle] = []
+        for i in range(self.n_agents):
+            body = pymunk.Body(float(self.masses[i]), float("inf"))
             body.position = (float(positions[i, 0]), float(positions[i, 1]))
-            body.velocity = (0.0, 0.0)
-            self.shapes[i].unsafe_set_radius(float(radii[i]))
-            self.shapes[i].filter = _COLLIDE
-        key = np.ascontiguousarray(segments, dtype=float).tobytes()
-        if key != self._wall_key:
-            self.space.remove(*self._walls)
-            half = self.spec.wall_thickness / 2
-            self._walls = []
-            for x1, y1, x2, y2 in segments:
-                seg = pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)
-                seg.friction = 0.0
-                seg.elasticity = 0.0
-                self._walls.append(seg)
-            self.space.add(*self._walls)
-            self._wall_key = key
-            self.segments = np.array(segments, dtype=float).reshape(-1, 4)
-        self.space.reindex_shapes_for_body(self.space.static_body)
-        for body in self.bodies:
-            self.space.reindex_shapes_for_body(body)
+            shape = pymunk.Circle(body, float(radii[i]))
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            self.space.add(body, shape)
+            self.bodies.append(body)
+            self.shapes.append(shape)
+        half = self.spec.wall_thickness / 2
+        for x1, y1, x2, y2 in segments:
+            seg = pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)
+            seg.friction = 0.0
+            seg.elasticity = 0.0
+            self.space.add(seg)
+        self.segments = np.array(segments, dtype=float).reshape(-1, 4)
+
+    def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
+        """Place every disc at rest and set the walls for a new episode (m).
+
+        The pymunk space is built anew, so an episode is a function of its initial state only,
+        whatever episodes the world played before.
+        """
+        self._build_space(positions, radii, segments)
         self._map_native_order()
         self.active[:] = True
         self.positions = np.array(positions, dtype=float)

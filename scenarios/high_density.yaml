@@ -6,7 +6,7 @@ description: >-
 layout:
   type: circle_crossing
   radius: 6.0          # m
-  jitter: 0.5          # m
+  jitter: 1.0          # m: uniform noise in +-0.5 m, as CrowdNav draws it
 robots:
   - start: [0.0, -4.0]  # m
     goal: [0.0, 4.0]    # m

@@ -109,7 +109,7 @@ def test_circle_crossing_goals_are_antipodal():
     ep = resolve_scenario("low_density").episode(0, 5)
     np.testing.assert_allclose(ep.goals[1:], -ep.positions[1:])
     r = np.hypot(*ep.positions[1:].T)
-    assert np.all(np.abs(r - 4.0) <= math.sqrt(2) * 0.25 + 1e-9)
+    assert np.all(np.abs(r - 4.0) <= math.sqrt(2) * 0.5 + 1e-9)
 
 
 def test_randomised_humans_stay_in_range():

@@ -1,0 +1,243 @@
+"""The ``crowdbench`` command.
+
+``crowdbench run SUITE.yaml --planner orca --out runs/x``, ``crowdbench leaderboard runs/x
+--out leaderboards/x``, ``crowdbench planners``, ``crowdbench scenarios [list|validate]``,
+``crowdbench train CONFIG.yaml``. A user error (bad flag, bad file, unknown planner) ends in one
+line on stderr and exit code 2, never in a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from crowdbench.config import ConfigError
+from crowdbench.registry import UnknownPlannerError
+
+USER_ERRORS: tuple[type[BaseException], ...] = (
+    ConfigError,
+    UnknownPlannerError,
+    FileNotFoundError,
+    IsADirectoryError,
+    PermissionError,
+)
+
+
+class UsageError(Exception):
+    """A command-line usage error (exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        """One line, exit 2 (argparse prints the whole usage otherwise)."""
+        raise UsageError(f"{self.prog}: {message} (see --help)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="crowdbench", description="Benchmark robot navigation in crowds.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    run = sub.add_parser("run", help="run a suite for one or more planners")
+    run.add_argument("suite", help="suite YAML file, or a shipped suite's name (low_density)")
+    run.add_argument(
+        "--planner",
+        action="append",
+        required=True,
+        metavar="NAME",
+        help="planner under test (repeatable): a registered name, 'pkg.mod:Class', or "
+        "NAME:key=value,key=value for parameters",
+    )
+    run.add_argument("--seeds", type=_positive, help="number of seeds S (default: the suite's)")
+    run.add_argument("--episodes", type=_positive, help="episodes per seed E (default: the suite's)")
+    run.add_argument("--first-seed", type=_non_negative, help="first seed (default: the suite's)")
+    run.add_argument("--workers", type=_positive, help="worker processes (default: every core)")
+    run.add_argument("--out", required=True, help="output folder (a rerun resumes it)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    lb = sub.add_parser("leaderboard", help="rank planners from results files")
+    lb.add_argument("results", nargs="+", help="results.jsonl files or folders holding them")
+    lb.add_argument("--out", required=True, help="folder for leaderboard.md/.csv/.html/.json")
+    lb.add_argument(
+        "--allow-mixed",
+        action="store_true",
+        help="accept results from different code versions or scenario definitions",
+    )
+    lb.add_argument("--quiet", action="store_true", help="do not print the markdown table")
+
+    pl = sub.add_parser("planners", help="list registered planners and their parameters")
+    pl.add_argument("--json", action="store_true", help="machine-readable output")
+
+    sc = sub.add_parser("scenarios", help="list shipped suites, or validate suite files")
+    sc.add_argument("action", nargs="?", default="list", choices=["list", "validate"])
+    sc.add_argument("files", nargs="*", help="suite files to validate")
+
+    tr = sub.add_parser("train", help="train a learned policy with rsl-rl PPO")
+    tr.add_argument("config", help="training config YAML (see training/)")
+    tr.add_argument("--out", help="run folder (default: runs/train/<config name>)")
+    tr.add_argument("--steps", type=_positive, help="total environment steps (overrides config)")
+    return p
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from crowdbench.runner import parse_planner, run_suite
+    from crowdbench.scenario import resolve_scenario
+
+    scenario = resolve_scenario(args.suite)
+    try:
+        planners = [parse_planner(p) for p in args.planner]
+    except ValueError as exc:
+        raise UsageError(f"crowdbench run: {exc}") from None
+    if len({p.label for p in planners}) != len(planners):
+        raise UsageError(f"crowdbench run: a planner is listed twice: {args.planner}")
+    path = run_suite(
+        scenario,
+        planners,
+        args.out,
+        seeds=args.seeds,
+        episodes=args.episodes,
+        first_seed=args.first_seed,
+        workers=args.workers,
+        progress=not args.no_progress,
+    )
+    print(f"results: {path}")
+    return 0
+
+
+def _cmd_leaderboard(args: argparse.Namespace) -> int:
+    from crowdbench import leaderboard
+
+    def warn(msg: str) -> None:
+        print(f"crowdbench: warning: {msg}", file=sys.stderr)
+
+    records, manifest = leaderboard.collect(args.results, warn=warn)
+    if not records:
+        raise UsageError(f"crowdbench leaderboard: no episodes in {', '.join(args.results)}")
+    boards = leaderboard.build_boards(records, manifest, allow_mixed=args.allow_mixed)
+    paths = leaderboard.write(boards, args.out)
+    if not args.quiet:
+        print(leaderboard.to_markdown(boards))
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def _cmd_planners(args: argparse.Namespace) -> int:
+    from crowdbench.registry import available, resolve
+
+    rows: list[dict[str, Any]] = []
+    for name, target in available().items():
+        try:
+            cls = resolve(name)
+            rows.append(
+                {
+                    "name": name,
+                    "target": target,
+                    "doc": (cls.__doc__ or "").strip().splitlines()[0],
+                    "params": cls.describe_params(),
+                }
+            )
+        except UnknownPlannerError as exc:
+            rows.append({"name": name, "target": target, "doc": f"(cannot load: {exc})", "params": []})
+    if args.json:
+        print(json.dumps(rows, indent=1, default=str))
+        return 0
+    for row in rows:
+        print(f"{row['name']}  ({row['target']})\n    {row['doc']}")
+        for p in row["params"]:
+            unit = f" {p['unit']}" if p["unit"] else ""
+            print(f"    {p['name']}: {p['type']} = {p['default']!r}{unit}  - {p['doc']}")
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from crowdbench.scenario import load, shipped_suites
+
+    if args.action == "list":
+        if args.files:
+            raise UsageError("crowdbench scenarios list: takes no files (use 'validate FILE...')")
+        for name, path in shipped_suites().items():
+            spec = load(path)
+            print(
+                f"{name}: {spec.layout.kind}, {spec.n_humans} humans, {spec.n_robots} robot(s), "
+                f"{spec.protocol.seeds} x {spec.protocol.episodes} episodes  ({path})"
+            )
+        return 0
+    files = args.files or [str(p) for p in shipped_suites().values()]
+    failed = 0
+    for f in files:
+        try:
+            spec = load(f)
+            spec.episode(spec.protocol.first_seed, 0)
+            print(f"ok: {f} ({spec.name}, scenario {spec.digest()})")
+        except ConfigError as exc:
+            print(f"invalid: {exc}", file=sys.stderr)
+            failed += 1
+    return 2 if failed else 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from crowdbench.training.train import train
+
+    out = args.out or str(Path("runs") / "train" / Path(args.config).stem)
+    path = train(args.config, out, resume=True, total_steps=args.steps)
+    print(f"checkpoint: {path}")
+    return 0
+
+
+COMMANDS = {
+    "run": _cmd_run,
+    "leaderboard": _cmd_leaderboard,
+    "planners": _cmd_planners,
+    "scenarios": _cmd_scenarios,
+    "train": _cmd_train,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``crowdbench`` command; returns the exit code."""
+    from crowdbench.runner import ResultsError
+
+    try:
+        args = _parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except UsageError as exc:
+        print(str(exc), file=sys.stderr)
+        return 2
+    except (*USER_ERRORS, ResultsError) as exc:
+        print(f"crowdbench: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # output piped into `head`: not an error
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
+        return 0
+    except KeyboardInterrupt:
+        print("crowdbench: interrupted (a rerun of the same command resumes)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,372 @@
+"""Leaderboards: results files in, one ranked table per suite out (markdown, CSV, HTML).
+
+A row is a (planner, training scenario) pair. Its metrics (SPEC section 3) and scores
+(section 4) are computed per seed, then reported as the mean over seeds with the standard
+deviation; rows are ranked by mean composite ``F`` and the best value of every column is
+marked. The layout follows the published table: method, composite, the five scores, then the
+metrics with units.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import html
+import io
+import json
+import math
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from crowdbench.metrics import EpisodeRecord, compute_metrics
+from crowdbench.runner import RESULTS_NAME, ResultsError, load_manifest, read_results
+from crowdbench.scoring import Summary, aggregate, score
+
+RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")
+
+
+@dataclasses.dataclass(frozen=True)
+class Column:
+    """A leaderboard column: the key it shows, its header, scale, digits and direction."""
+
+    key: str
+    header: str
+    scale: float = 1.0
+    digits: int = 3
+    higher_is_better: bool | None = True
+
+
+COLUMNS = (
+    Column("F", "F"),
+    Column("F_saf", "F_saf"),
+    Column("F_suc", "F_suc"),
+    Column("F_comf", "F_comf"),
+    Column("F_traj", "F_traj"),
+    Column("F_effic", "F_effic"),
+    Column("M_sr", "Success %", 100, 1, True),
+    Column("M_cr", "Collision %", 100, 1, False),
+    Column("M_tr", "Timeout %", 100, 1, False),
+    Column("M_dr", "Discomfort %", 100, 2, False),
+    Column("M_md", "Min dist (m)", 1, 3, True),
+    Column("M_cdr", "Curv. discont. %", 100, 2, False),
+    Column("M_at", "Time (s)", 1, 2, False),
+    Column("M_per", "Planner error %", 100, 1, False),
+)
+
+
+@dataclasses.dataclass
+class Row:
+    """One leaderboard row: a planner (and the suite it was trained on) on one suite."""
+
+    planner: str
+    training: str | None
+    n_seeds: int
+    n_episodes: int
+    stats: dict[str, Summary]
+    errors: int
+
+    @property
+    def name(self) -> str:
+        """Display name."""
+        return self.planner
+
+    def mean(self, key: str) -> float:
+        """Mean over seeds of ``key``."""
+        s = self.stats.get(key)
+        return s.mean if s is not None else math.nan
+
+
+@dataclasses.dataclass
+class Board:
+    """The leaderboard of one suite."""
+
+    suite: str
+    scenario_hash: str
+    description: str
+    tau_S: float
+    rows: list[Row]
+    code: list[str]
+
+
+def collect(paths: Sequence[str | Path], warn: Any = None) -> tuple[list[dict], dict[str, Any]]:
+    """Read every results file under ``paths`` (files or folders) and their manifests."""
+    records: list[dict] = []
+    manifest: dict[str, Any] = {}
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            found = sorted(p.rglob(RESULTS_NAME))
+            if not found:
+                raise ResultsError(f"{p}: no {RESULTS_NAME} below this folder")
+            files.extend(found)
+        elif p.exists():
+            files.append(p)
+        else:
+            raise ResultsError(f"{p}: no such results file or folder")
+    for f in files:
+        records.extend(read_results(f, warn=warn))
+        manifest.update(load_manifest(f.parent))
+    return records, manifest
+
+
+def build_boards(
+    records: Iterable[dict], manifest: dict[str, Any], *, allow_mixed: bool = False
+) -> list[Board]:
+    """Group records by suite and row, compute per-seed metrics and scores, rank the rows."""
+    by_suite: dict[str, list[dict]] = defaultdict(list)
+    for r in records:
+        by_suite[r["suite"]].append(r)
+    boards = []
+    for suite, recs in sorted(by_suite.items()):
+        hashes = sorted({r["scenario_hash"] for r in recs})
+        commits = sorted({r.get("code", {}).get("commit", "unknown") for r in recs})
+        if len(hashes) > 1 and not allow_mixed:
+            raise ResultsError(
+                f"suite {suite}: results mix {len(hashes)} scenario definitions ({', '.join(hashes)});"
+                " regenerate them, or pass --allow-mixed"
+            )
+        if len(commits) > 1 and not allow_mixed:
+            raise ResultsError(
+                f"suite {suite}: results mix code versions ({', '.join(commits)}); "
+                "rerun them with one version, or pass --allow-mixed"
+            )
+        defn = manifest.get(hashes[-1], {}).get("definition")
+        if defn is None:
+            raise ResultsError(
+                f"suite {suite}: scenario {hashes[-1]} is not in any scenarios.json beside the "
+                "results: its scorer parameters are unknown"
+            )
+        tau_s = float(defn["scoring"]["tau_S"])
+        rows = _rows(recs, tau_s, suite)
+        rows.sort(key=lambda row: (-_nan_low(row.mean("F")), row.planner))
+        boards.append(
+            Board(suite, hashes[-1], defn.get("description", ""), tau_s, rows, commits)
+        )
+    return boards
+
+
+def _nan_low(x: float) -> float:
+    return -math.inf if math.isnan(x) else x
+
+
+def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
+    groups: dict[tuple[str, str | None], dict[int, dict[tuple[int, int], dict]]] = defaultdict(
+        lambda: defaultdict(dict)
+    )
+    for r in recs:
+        key = (r["planner"], r.get("training"))
+        # one record per (episode, robot): a repeated line (a resumed run) is counted once
+        groups[key][int(r["seed"])][(int(r["episode"]), int(r.get("robot", 0)))] = r
+    rows = []
+    for (planner, training), seeds in sorted(groups.items(), key=lambda kv: str(kv[0])):
+        per_seed = []
+        n_eps = 0
+        errors = 0
+        for seed, eps in sorted(seeds.items()):
+            try:
+                episodes = [
+                    EpisodeRecord.from_dict({k: e[k] for k in RECORD_KEYS}, f"{suite}/{planner}")
+                    for e in eps.values()
+                ]
+            except KeyError as exc:
+                raise ResultsError(f"suite {suite}: {planner}: record lacks {exc}") from None
+            n_eps += len(episodes)
+            errors += sum(e.outcome == "planner_error" for e in episodes)
+            m = compute_metrics(episodes)
+            per_seed.append({**m, **score(m, tau_S=tau_s, T_star=m["T_star"])})
+        rows.append(Row(planner, training, len(seeds), n_eps, aggregate(per_seed), errors))
+    return rows
+
+
+def _best(board: Board, col: Column) -> float | None:
+    values = [r.mean(col.key) for r in board.rows if not math.isnan(r.mean(col.key))]
+    if not values or col.higher_is_better is None or len(board.rows) < 2:
+        return None
+    return max(values) if col.higher_is_better else min(values)
+
+
+def _fmt(s: Summary | None, col: Column) -> str:
+    if s is None or math.isnan(s.mean):
+        return "-"
+    text = f"{s.mean * col.scale:.{col.digits}f}"
+    if not math.isnan(s.std):
+        text += f" ± {s.std * col.scale:.{col.digits}f}"
+    return text
+
+
+def _columns(board: Board) -> list[Column]:
+    show_errors = any(r.errors for r in board.rows)
+    return [c for c in COLUMNS if c.key != "M_per" or show_errors]
+
+
+def to_markdown(boards: Sequence[Board]) -> str:
+    """All boards as markdown tables (mean ± std over seeds; best in bold)."""
+    out = io.StringIO()
+    for b in boards:
+        cols = _columns(b)
+        seeds = sorted({r.n_seeds for r in b.rows})
+        eps = sorted({r.n_episodes for r in b.rows})
+        out.write(f"## {b.suite}\n\n")
+        if b.description:
+            out.write(f"{b.description}\n\n")
+        out.write(
+            f"Mean ± standard deviation over seeds; seeds per row: {', '.join(map(str, seeds))}; "
+            f"episodes per row: {', '.join(map(str, eps))}; tau_S = {b.tau_S}; scenario "
+            f"`{b.scenario_hash}`; code {', '.join(c[:12] for c in b.code)}. Best value of a "
+            "column in **bold**.\n\n"
+        )
+        out.write("| Method | Trained on | " + " | ".join(c.header for c in cols) + " |\n")
+        out.write("|---|---|" + "---:|" * len(cols) + "\n")
+        for r in b.rows:
+            cells = []
+            for c in cols:
+                text = _fmt(r.stats.get(c.key), c)
+                best = _best(b, c)
+                if best is not None and math.isclose(r.mean(c.key), best, rel_tol=1e-12):
+                    text = f"**{text}**"
+                cells.append(text)
+            out.write(f"| {r.planner} | {r.training or '-'} | " + " | ".join(cells) + " |\n")
+        out.write("\n")
+    return out.getvalue()
+
+
+def to_csv(boards: Sequence[Board]) -> str:
+    """All boards as one CSV: a line per row, mean / std / ci95 columns of every key."""
+    out = io.StringIO()
+    keys = [c.key for c in COLUMNS]
+    writer = csv.writer(out)
+    head = ["suite", "rank", "planner", "training", "n_seeds", "n_episodes"]
+    for k in keys:
+        head += [f"{k}_mean", f"{k}_std", f"{k}_ci95"]
+    writer.writerow(head)
+    for b in boards:
+        for rank, r in enumerate(b.rows, start=1):
+            line: list[Any] = [b.suite, rank, r.planner, r.training or "", r.n_seeds, r.n_episodes]
+            for k in keys:
+                s = r.stats.get(k, Summary(math.nan, math.nan, math.nan))
+                line += [_num(s.mean), _num(s.std), _num(s.ci95)]
+            writer.writerow(line)
+    return out.getvalue()
+
+
+def _num(x: float) -> str:
+    return "" if math.isnan(x) else f"{x:.6g}"
+
+
+def to_html(boards: Sequence[Board], title: str = "crowdbench leaderboard", extra: str = "") -> str:
+    """A self-contained page: one sortable table per suite (click a header to sort)."""
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+    ]
+    for i, b in enumerate(boards):
+        cols = _columns(b)
+        parts.append(f"<h2>{html.escape(b.suite)}</h2><p>{html.escape(b.description)}</p>")
+        parts.append(f"<table class='board' id='board-{i}'><thead><tr><th>#</th><th>Method</th>")
+        parts.append("<th>Trained on</th>")
+        parts += [f"<th>{html.escape(c.header)}</th>" for c in cols]
+        parts.append("</tr></thead><tbody>")
+        for rank, r in enumerate(b.rows, start=1):
+            parts.append(
+                f"<tr><td data-v='{rank}'>{rank}</td><td>{html.escape(r.planner)}</td>"
+                f"<td>{html.escape(r.training or '-')}</td>"
+            )
+            for c in cols:
+                s = r.stats.get(c.key)
+                v = "" if s is None or math.isnan(s.mean) else f"{s.mean * c.scale:.8g}"
+                best = _best(b, c)
+                cls = " class='best'" if best is not None and math.isclose(r.mean(c.key), best) else ""
+                parts.append(f"<td data-v='{v}'{cls}>{html.escape(_fmt(s, c))}</td>")
+            parts.append("</tr>")
+        parts.append("</tbody></table>")
+    parts.append(extra)
+    parts.append(f"<script>{_JS}</script></body></html>")
+    return "".join(parts)
+
+
+_CSS = """
+body{font-family:system-ui,sans-serif;margin:2em;color:#222}
+table.board{border-collapse:collapse;margin-bottom:2em;font-size:14px}
+th,td{border:1px solid #ccc;padding:4px 8px;text-align:right}
+th{background:#f0f0f0;cursor:pointer;user-select:none}
+td:nth-child(2),td:nth-child(3){text-align:left}
+td.best{font-weight:bold;background:#e8f5e9}
+th.asc::after{content:" \\25B2"} th.desc::after{content:" \\25BC"}
+"""
+
+_JS = """
+document.querySelectorAll('table.board').forEach(function(t){
+  t.querySelectorAll('th').forEach(function(th, col){
+    th.addEventListener('click', function(){
+      var asc = !th.classList.contains('asc');
+      t.querySelectorAll('th').forEach(function(h){h.classList.remove('asc','desc')});
+      th.classList.add(asc ? 'asc' : 'desc');
+      var body = t.tBodies[0], rows = Array.from(body.rows);
+      rows.sort(function(a, b){
+        var x = a.cells[col], y = b.cells[col];
+        var vx = x.dataset.v, vy = y.dataset.v;
+        var nx = parseFloat(vx), ny = parseFloat(vy);
+        var r;
+        if (vx !== undefined && vy !== undefined) {
+          if (isNaN(nx)) return 1; if (isNaN(ny)) return -1; r = nx - ny;
+        } else { r = x.textContent.localeCompare(y.textContent); }
+        return asc ? r : -r;
+      });
+      rows.forEach(function(r){ body.appendChild(r); });
+    });
+  });
+});
+"""
+
+
+def write(boards: Sequence[Board], out: str | Path, extra_html: str = "") -> list[Path]:
+    """Write ``leaderboard.md``, ``leaderboard.csv``, ``leaderboard.html`` and a JSON summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {
+        "leaderboard.md": "# crowdbench leaderboard\n\n" + to_markdown(boards),
+        "leaderboard.csv": to_csv(boards),
+        "leaderboard.html": to_html(boards, extra=extra_html),
+        "leaderboard.json": json.dumps(
+            _finite_or_null([
+                {
+                    "suite": b.suite,
+                    "scenario_hash": b.scenario_hash,
+                    "tau_S": b.tau_S,
+                    "code": b.code,
+                    "rows": [
+                        {
+                            "planner": r.planner,
+                            "training": r.training,
+                            "n_seeds": r.n_seeds,
+                            "n_episodes": r.n_episodes,
+                            **{k: s._asdict() for k, s in r.stats.items()},
+                        }
+                        for r in b.rows
+                    ],
+                }
+                for b in boards
+            ]),
+            indent=1,
+        ),
+    }
+    paths = []
+    for name, text in files.items():
+        p = out / name
+        p.write_text(text)
+        paths.append(p)
+    return paths
+
+
+def _finite_or_null(obj: Any) -> Any:
+    """Replace NaN by ``None`` so that the JSON summary is valid JSON."""
+    if isinstance(obj, float):
+        return None if math.isnan(obj) else obj
+    if isinstance(obj, dict):
+        return {k: _finite_or_null(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_null(v) for v in obj]
+    return obj

@@ -1,0 +1,118 @@
+"""Suite runner: determinism across workers, resume after a kill, torn lines, records."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from crowdbench.runner import ResultsError, parse_planner, read_results, run_suite
+from crowdbench.scenario import resolve_scenario
+
+SUITE = resolve_scenario("low_density").replace(world={"time_limit": 12.0})
+
+
+def _by_key(path: Path) -> dict:
+    return {
+        (r["planner"], r["seed"], r["episode"]): (r["outcome"], r["time"], r["positions"], r["distances"])
+        for r in read_results(path)
+    }
+
+
+def test_one_and_two_workers_give_identical_results(tmp_path):
+    a = run_suite(SUITE, ["orca", "sfm"], tmp_path / "a", seeds=2, episodes=4, workers=1, progress=False)
+    b = run_suite(SUITE, ["orca", "sfm"], tmp_path / "b", seeds=2, episodes=4, workers=2, progress=False)
+    ra, rb = _by_key(a), _by_key(b)
+    assert len(ra) == 16 and ra == rb
+
+
+def test_records_hold_what_the_metrics_and_reproducibility_need(tmp_path):
+    path = run_suite(SUITE, ["orca"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
+    rec = read_results(path)[0]
+    for key in ("suite", "scenario_hash", "planner", "planner_params", "seed", "episode",
+                "outcome", "time", "positions", "distances", "code", "optimal_time"):
+        assert key in rec
+    assert rec["planner_params"]["time_horizon"] == 5.0
+    assert len(rec["positions"]) == len(rec["distances"]) + 1
+    assert rec["positions"][0] == [0.0, -4.0]
+    assert rec["code"]["version"]
+
+
+def test_rerun_skips_what_is_done(tmp_path):
+    run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=3, workers=1, progress=False)
+    path = run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=5, workers=1, progress=False)
+    keys = [(r["seed"], r["episode"]) for r in read_results(path)]
+    assert sorted(keys) == [(0, k) for k in range(5)]
+
+
+def test_torn_last_line_is_reported_skipped_and_repaired(tmp_path):
+    path = run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=3, workers=1, progress=False)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) - 40])  # the last line loses its end, as in a crash
+    warnings = []
+    assert len(read_results(path, warn=warnings.append)) == 2
+    assert "torn last line" in warnings[0]
+    run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=3, workers=1, progress=False)
+    assert sorted(r["episode"] for r in read_results(path)) == [0, 1, 2]
+
+
+def test_a_bad_line_in_the_middle_is_an_error(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_text('{"kind": "episode"}\nnot json\n{"kind": "episode"}\n')
+    with pytest.raises(ResultsError, match="line 2"):
+        read_results(path)
+
+
+def test_killed_run_resumes_with_no_episode_lost_or_counted_twice(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "crowdbench.cli", "run", "low_density", "--planner", "orca",
+           "--seeds", "2", "--episodes", "30", "--workers", "2", "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd, start_new_session=True)
+    results = out / "results.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if results.exists() and results.read_bytes().count(b"\n") >= 5:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the parent and its workers, mid-run
+    proc.wait()
+    partial = len(read_results(results))
+    assert 5 <= partial < 60
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    keys = [(r["seed"], r["episode"]) for r in read_results(results)]
+    assert len(keys) == len(set(keys)) == 60
+    reference = run_suite(resolve_scenario("low_density"), ["orca"], tmp_path / "ref", seeds=2,
+                          episodes=30, workers=2, progress=False)
+    assert _by_key(results) == _by_key(reference)
+
+
+def test_parse_planner_strings():
+    assert parse_planner("orca").params == {}
+    c = parse_planner("orca:time_horizon=2.0,max_neighbors=5")
+    assert c.name == "orca" and c.params == {"time_horizon": 2.0, "max_neighbors": 5}
+    assert c.label == "orca(max_neighbors=5,time_horizon=2.0)"
+    assert parse_planner("planners.orca:ORCA").name == "planners.orca:ORCA"
+    with pytest.raises(ValueError):
+        parse_planner("orca:time_horizon")  # treated as a class path, no '='
+        parse_planner("orca:=3")
+
+
+def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):
+    import fcntl
+
+    path = tmp_path / "results.jsonl"
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    try:
+        with pytest.raises(ResultsError, match="another run"):
+            run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=1, workers=1, progress=False)
+    finally:
+        os.close(fd)
+    assert json.loads((tmp_path / "scenarios.json").read_text()) if (tmp_path / "scenarios.json").exists() else True
