@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install lint typecheck clean
+.PHONY: demo test install lint leaderboards clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -27,12 +27,21 @@ demo: $(STAMP)
 		--planner sfm --planner linear --seeds 2 --episodes 25 --out runs/demo
 	$(BIN)/crowdbench leaderboard runs/demo --out runs/demo/leaderboard
 
+# the published protocol (10 seeds x 500 episodes) for the model-based baselines
+BASELINES := --planner orca --planner orca_full --planner sfm --planner linear
+leaderboards: $(STAMP)
+	$(BIN)/crowdbench run scenarios/low_density.yaml $(BASELINES) --out runs/leaderboards/low_density
+	$(BIN)/crowdbench run scenarios/high_density.yaml $(BASELINES) --out runs/leaderboards/high_density
+	$(BIN)/crowdbench leaderboard runs/leaderboards --out leaderboards --quiet
+
 lint: $(STAMP)
 	$(BIN)/ruff check crowdbench planners tests bench
 	$(BIN)/mypy
 
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q
+	# pytest exits 5 when it collected no test: that is a failure of ours, not a pass
+	$(BIN)/python -m pytest -q; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 clean:
 	rm -rf $(VENV) runs

@@ -54,7 +54,9 @@ def _parser() -> argparse.ArgumentParser:
         "NAME:key=value,key=value for parameters",
     )
     run.add_argument("--seeds", type=_positive, help="number of seeds S (default: the suite's)")
-    run.add_argument("--episodes", type=_positive, help="episodes per seed E (default: the suite's)")
+    run.add_argument(
+        "--episodes", type=_positive, help="episodes per seed E (default: the suite's)"
+    )
     run.add_argument("--first-seed", type=_non_negative, help="first seed (default: the suite's)")
     run.add_argument("--workers", type=_positive, help="worker processes (default: every core)")
     run.add_argument("--out", required=True, help="output folder (a rerun resumes it)")
@@ -162,7 +164,9 @@ def _cmd_planners(args: argparse.Namespace) -> int:
                 }
             )
         except UnknownPlannerError as exc:
-            rows.append({"name": name, "target": target, "doc": f"(cannot load: {exc})", "params": []})
+            rows.append(
+                {"name": name, "target": target, "doc": f"(cannot load: {exc})", "params": []}
+            )
     if args.json:
         print(json.dumps(rows, indent=1, default=str))
         return 0
@@ -228,7 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as exc:
         print(str(exc), file=sys.stderr)
         return 2
-    except (*USER_ERRORS, ResultsError) as exc:
+    except USER_ERRORS + (ResultsError,) as exc:
         print(f"crowdbench: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into `head`: not an error

@@ -138,7 +138,8 @@ def _type_name(tp: Any) -> str:
     if origin in (types.UnionType, typing.Union):
         return " | ".join(_type_name(a) for a in get_args(tp))
     if origin is not None:
-        return f"{getattr(origin, '__name__', str(origin))}[{', '.join(_type_name(a) for a in get_args(tp))}]"
+        inner = ", ".join(_type_name(a) for a in get_args(tp))
+        return f"{getattr(origin, '__name__', str(origin))}[{inner}]"
     return getattr(tp, "__name__", str(tp))
 
 
@@ -180,7 +181,7 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
         rest = {k: v for k, v in value.items() if k != "type"}
         return build(variants[kind], rest, source, key)
     if dataclasses.is_dataclass(tp):
-        return build(tp, value, source, key)  # type: ignore[type-var]
+        return build(tp, value, source, key)  # type: ignore[arg-type,type-var]
     if tp is bool:
         if isinstance(value, bool):
             return value
@@ -204,14 +205,13 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{source}: {key}: expected a list, got {_kind(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(
-                _convert(args[0], v, source, f"{key}[{i}]") for i, v in enumerate(value)
-            )
+            return tuple(_convert(args[0], v, source, f"{key}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ConfigError(
                 f"{source}: {key}: expected a list of {len(args)} values, got {len(value)}"
             )
-        return tuple(_convert(a, v, source, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+        pairs = enumerate(zip(args, value, strict=True))
+        return tuple(_convert(a, v, source, f"{key}[{i}]") for i, (a, v) in pairs)
     if origin is dict:
         kt, vt = get_args(tp)
         if not isinstance(value, Mapping):

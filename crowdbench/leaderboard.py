@@ -124,8 +124,8 @@ def build_boards(
         commits = sorted({r.get("code", {}).get("commit", "unknown") for r in recs})
         if len(hashes) > 1 and not allow_mixed:
             raise ResultsError(
-                f"suite {suite}: results mix {len(hashes)} scenario definitions ({', '.join(hashes)});"
-                " regenerate them, or pass --allow-mixed"
+                f"suite {suite}: results mix {len(hashes)} scenario definitions "
+                f"({', '.join(hashes)}); regenerate them, or pass --allow-mixed"
             )
         if len(commits) > 1 and not allow_mixed:
             raise ResultsError(
@@ -141,9 +141,7 @@ def build_boards(
         tau_s = float(defn["scoring"]["tau_S"])
         rows = _rows(recs, tau_s, suite)
         rows.sort(key=lambda row: (-_nan_low(row.mean("F")), row.planner))
-        boards.append(
-            Board(suite, hashes[-1], defn.get("description", ""), tau_s, rows, commits)
-        )
+        boards.append(Board(suite, hashes[-1], defn.get("description", ""), tau_s, rows, commits))
     return boards
 
 
@@ -164,7 +162,7 @@ def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
         per_seed = []
         n_eps = 0
         errors = 0
-        for seed, eps in sorted(seeds.items()):
+        for _seed, eps in sorted(seeds.items()):
             try:
                 episodes = [
                     EpisodeRecord.from_dict({k: e[k] for k in RECORD_KEYS}, f"{suite}/{planner}")
@@ -278,7 +276,11 @@ def to_html(boards: Sequence[Board], title: str = "crowdbench leaderboard", extr
                 s = r.stats.get(c.key)
                 v = "" if s is None or math.isnan(s.mean) else f"{s.mean * c.scale:.8g}"
                 best = _best(b, c)
-                cls = " class='best'" if best is not None and math.isclose(r.mean(c.key), best) else ""
+                cls = (
+                    " class='best'"
+                    if best is not None and math.isclose(r.mean(c.key), best)
+                    else ""
+                )
                 parts.append(f"<td data-v='{v}'{cls}>{html.escape(_fmt(s, c))}</td>")
             parts.append("</tr>")
         parts.append("</tbody></table>")
@@ -331,25 +333,27 @@ def write(boards: Sequence[Board], out: str | Path, extra_html: str = "") -> lis
         "leaderboard.csv": to_csv(boards),
         "leaderboard.html": to_html(boards, extra=extra_html),
         "leaderboard.json": json.dumps(
-            _finite_or_null([
-                {
-                    "suite": b.suite,
-                    "scenario_hash": b.scenario_hash,
-                    "tau_S": b.tau_S,
-                    "code": b.code,
-                    "rows": [
-                        {
-                            "planner": r.planner,
-                            "training": r.training,
-                            "n_seeds": r.n_seeds,
-                            "n_episodes": r.n_episodes,
-                            **{k: s._asdict() for k, s in r.stats.items()},
-                        }
-                        for r in b.rows
-                    ],
-                }
-                for b in boards
-            ]),
+            _finite_or_null(
+                [
+                    {
+                        "suite": b.suite,
+                        "scenario_hash": b.scenario_hash,
+                        "tau_S": b.tau_S,
+                        "code": b.code,
+                        "rows": [
+                            {
+                                "planner": r.planner,
+                                "training": r.training,
+                                "n_seeds": r.n_seeds,
+                                "n_episodes": r.n_episodes,
+                                **{k: s._asdict() for k, s in r.stats.items()},
+                            }
+                            for r in b.rows
+                        ],
+                    }
+                    for b in boards
+                ]
+            ),
             indent=1,
         ),
     }

@@ -60,7 +60,7 @@ class Planner(ABC):
 
     def __init__(self, **params: Any) -> None:
         source = f"planner {type(self).__name__}"
-        self.params = build(self.Params, dict(params), source)
+        self.params: Any = build(self.Params, dict(params), source)
         self.dt = 0.25
         self.n_agents = 0
 
@@ -73,7 +73,7 @@ class Planner(ABC):
         self.n_agents = n_agents
         self.dt = dt
 
-    def reset_agents(self, rows: np.ndarray) -> None:
+    def reset_agents(self, rows: np.ndarray) -> None:  # noqa: B027 - optional hook
         """Forget the state of ``rows`` (their episode restarted); stateless planners ignore it."""
 
     @abstractmethod

@@ -35,7 +35,7 @@ def draw_scene(
     """Draw discs, robot goals and walls on ``ax`` (world coordinates, m)."""
     for x1, y1, x2, y2 in segments:
         ax.plot([x1, x2], [y1, y2], color=WALL_COLOR, lw=3, solid_capstyle="round")
-    for i, (p, r) in enumerate(zip(positions, radii)):
+    for i, (p, r) in enumerate(zip(positions, radii, strict=True)):
         color = ROBOT_COLOR if i < n_robots else HUMAN_COLOR
         ax.add_patch(Circle(p, r, color=color, alpha=0.9, lw=0))
     for g in goals[:n_robots]:
@@ -63,7 +63,7 @@ def scene_frame(sim: Any) -> np.ndarray:
     ax.set_title(f"{sim.scenario.name}  t = {sim.time:.2f} s")
     fig.tight_layout()
     fig.canvas.draw()
-    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()  # type: ignore[attr-defined]
     plt.close(fig)
     return frame
 

@@ -25,7 +25,9 @@ def _curvature(p: np.ndarray) -> np.ndarray:
     a, b, c = p[:, 0], p[:, 1], p[:, 2]
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     denom = (
-        np.linalg.norm(b - a, axis=1) * np.linalg.norm(c - b, axis=1) * np.linalg.norm(c - a, axis=1)
+        np.linalg.norm(b - a, axis=1)
+        * np.linalg.norm(c - b, axis=1)
+        * np.linalg.norm(c - a, axis=1)
     )
     out = np.zeros(len(p))
     ok = denom > 1e-12
@@ -55,14 +57,18 @@ def reward_terms(
     # collision -0.25; else goal +1; else discomfort -0.1 + d/2 for 0 <= d < 0.2 (SPEC 5)
     event = np.where(collided, spec.collision, np.where(reached, spec.goal, 0.0))
     uncomfortable = (~collided) & (~reached) & (d_min >= 0) & (d_min < spec.discomfort_distance)
-    discomfort = np.where(uncomfortable, spec.discomfort_offset + spec.discomfort_slope * d_min, 0.0)
+    discomfort = np.where(
+        uncomfortable, spec.discomfort_offset + spec.discomfort_slope * d_min, 0.0
+    )
     # potential-based progress c (dist_{t-1} - dist_t)
     progress = spec.progress * (dist_prev - dist_now)
     curvature = np.zeros_like(progress)
     if spec.w_smooth > 0 and last4 is not None:
         # p = 1 - exp(-|dk|); r_curv = lam_c p if p > tau_c; R = R_base - w_smooth r_curv
         p = 1.0 - np.exp(-curvature_change(last4))
-        curvature = -spec.w_smooth * np.where(p > spec.curvature_threshold, spec.curvature_scale * p, 0.0)
+        curvature = -spec.w_smooth * np.where(
+            p > spec.curvature_threshold, spec.curvature_scale * p, 0.0
+        )
     total = event + discomfort + progress + curvature
     return {
         "event": event,

@@ -54,7 +54,9 @@ def code_version() -> dict[str, str]:
             commit = out.stdout.strip()
             dirty = subprocess.run(
                 ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                capture_output=True, text=True, timeout=5,
+                capture_output=True,
+                text=True,
+                timeout=5,
             )
             if dirty.stdout.strip():
                 commit += "+dirty"
@@ -223,7 +225,9 @@ def read_results(path: Path, *, warn: Any = None) -> list[dict[str, Any]]:
                 if warn is not None:
                     warn(f"{path}: line {n}: torn last line (an interrupted write) skipped")
                 continue
-            raise ResultsError(f"{path}: line {n}: not a crowdbench episode record: {exc}") from None
+            raise ResultsError(
+                f"{path}: line {n}: not a crowdbench episode record: {exc}"
+            ) from None
         records.append(rec)
     return records
 

@@ -350,8 +350,10 @@ class Bottleneck(Layout):
 
     def _zone_point(self, g: np.random.Generator, side: float) -> np.ndarray:
         return np.array(
-            [g.uniform(-self.zone_width / 2, self.zone_width / 2),
-             side * g.uniform(self.zone_near, self.zone_far)]
+            [
+                g.uniform(-self.zone_width / 2, self.zone_width / 2),
+                side * g.uniform(self.zone_near, self.zone_far),
+            ]
         )
 
     def place(
@@ -590,4 +592,3 @@ def shipped_suites() -> dict[str, Path]:
     """The suites shipped in ``scenarios/``, by file stem."""
     root = Path(__file__).resolve().parent.parent / "scenarios"
     return {p.stem: p for p in sorted(root.glob("*.yaml"))}
-

@@ -46,7 +46,7 @@ def test_two_runs_with_one_seed_are_identical_over_a_whole_episode():
     a, pa = _rollout(crowdbench.parallel_env("high_density"), seed=7)
     b, pb = _rollout(crowdbench.parallel_env("high_density"), seed=7)
     assert len(a) == len(b) and len(a) > 10
-    for (oa, ra, ta, ua), (ob, rb, tb, ub) in zip(a, b):
+    for (oa, ra, ta, ua), (ob, rb, tb, ub) in zip(a, b, strict=True):
         assert ra == rb and ta == tb and ua == ub
         for agent in oa:
             for key in oa[agent]:
@@ -81,8 +81,10 @@ def test_robot_senses_humans_within_five_metres_only():
     o = obs["robot_0"]
     n_seen = int(o["neighbor_mask"].sum())
     assert n_seen == int((d < 5.0).sum())
-    seen = o["neighbor_position"][: n_seen] + o["position"]
-    np.testing.assert_allclose(np.sort(np.linalg.norm(seen - robot, axis=1)), np.sort(d[d < 5.0]), atol=1e-5)
+    seen = o["neighbor_position"][:n_seen] + o["position"]
+    np.testing.assert_allclose(
+        np.sort(np.linalg.norm(seen - robot, axis=1)), np.sort(d[d < 5.0]), atol=1e-5
+    )
     assert (o["neighbor_mask"][n_seen:] == 0).all()
 
 
@@ -142,7 +144,9 @@ def test_multi_robot_episode():
 
 
 def test_user_controls_one_human_while_the_crowd_runs_itself():
-    env = crowdbench.parallel_env("low_density", controlled=["human_2"], robot_planner=crowdbench.make_planner("linear"))
+    env = crowdbench.parallel_env(
+        "low_density", controlled=["human_2"], robot_planner=crowdbench.make_planner("linear")
+    )
     obs, _ = env.reset(seed=0)
     assert env.agents == ["human_2"]
     start = env.sim.positions[3].copy()
@@ -154,8 +158,10 @@ def test_swept_collision_through_the_env():
     # substeps=1: a human and the robot swap places within one step, never overlapping at ends
     spec = with_humans("low_density").replace(
         humans=[{"count": 0}],
-        robots=[{"start": [0.0, -0.5], "goal": [0.0, 4.0], "v_max": 4.0},
-                {"start": [0.0, 0.5], "goal": [0.0, -4.0], "v_max": 4.0, "planner": "linear"}],
+        robots=[
+            {"start": [0.0, -0.5], "goal": [0.0, 4.0], "v_max": 4.0},
+            {"start": [0.0, 0.5], "goal": [0.0, -4.0], "v_max": 4.0, "planner": "linear"},
+        ],
         world={"substeps": 1},
     )
     env = crowdbench.parallel_env(spec)

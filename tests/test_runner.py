@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -20,14 +19,23 @@ SUITE = resolve_scenario("low_density").replace(world={"time_limit": 12.0})
 
 def _by_key(path: Path) -> dict:
     return {
-        (r["planner"], r["seed"], r["episode"]): (r["outcome"], r["time"], r["positions"], r["distances"])
+        (r["planner"], r["seed"], r["episode"]): (
+            r["outcome"],
+            r["time"],
+            r["positions"],
+            r["distances"],
+        )
         for r in read_results(path)
     }
 
 
 def test_one_and_two_workers_give_identical_results(tmp_path):
-    a = run_suite(SUITE, ["orca", "sfm"], tmp_path / "a", seeds=2, episodes=4, workers=1, progress=False)
-    b = run_suite(SUITE, ["orca", "sfm"], tmp_path / "b", seeds=2, episodes=4, workers=2, progress=False)
+    a = run_suite(
+        SUITE, ["orca", "sfm"], tmp_path / "a", seeds=2, episodes=4, workers=1, progress=False
+    )
+    b = run_suite(
+        SUITE, ["orca", "sfm"], tmp_path / "b", seeds=2, episodes=4, workers=2, progress=False
+    )
     ra, rb = _by_key(a), _by_key(b)
     assert len(ra) == 16 and ra == rb
 
@@ -35,8 +43,20 @@ def test_one_and_two_workers_give_identical_results(tmp_path):
 def test_records_hold_what_the_metrics_and_reproducibility_need(tmp_path):
     path = run_suite(SUITE, ["orca"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
     rec = read_results(path)[0]
-    for key in ("suite", "scenario_hash", "planner", "planner_params", "seed", "episode",
-                "outcome", "time", "positions", "distances", "code", "optimal_time"):
+    for key in (
+        "suite",
+        "scenario_hash",
+        "planner",
+        "planner_params",
+        "seed",
+        "episode",
+        "outcome",
+        "time",
+        "positions",
+        "distances",
+        "code",
+        "optimal_time",
+    ):
         assert key in rec
     assert rec["planner_params"]["time_horizon"] == 5.0
     assert len(rec["positions"]) == len(rec["distances"]) + 1
@@ -71,8 +91,24 @@ def test_a_bad_line_in_the_middle_is_an_error(tmp_path):
 
 def test_killed_run_resumes_with_no_episode_lost_or_counted_twice(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "crowdbench.cli", "run", "low_density", "--planner", "orca",
-           "--seeds", "2", "--episodes", "30", "--workers", "2", "--out", str(out), "--no-progress"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "crowdbench.cli",
+        "run",
+        "low_density",
+        "--planner",
+        "orca",
+        "--seeds",
+        "2",
+        "--episodes",
+        "30",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     proc = subprocess.Popen(cmd, start_new_session=True)
     results = out / "results.jsonl"
     deadline = time.time() + 120
@@ -88,8 +124,15 @@ def test_killed_run_resumes_with_no_episode_lost_or_counted_twice(tmp_path):
     assert done.returncode == 0, done.stderr
     keys = [(r["seed"], r["episode"]) for r in read_results(results)]
     assert len(keys) == len(set(keys)) == 60
-    reference = run_suite(resolve_scenario("low_density"), ["orca"], tmp_path / "ref", seeds=2,
-                          episodes=30, workers=2, progress=False)
+    reference = run_suite(
+        resolve_scenario("low_density"),
+        ["orca"],
+        tmp_path / "ref",
+        seeds=2,
+        episodes=30,
+        workers=2,
+        progress=False,
+    )
     assert _by_key(results) == _by_key(reference)
 
 
@@ -115,4 +158,3 @@ def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):
             run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=1, workers=1, progress=False)
     finally:
         os.close(fd)
-    assert json.loads((tmp_path / "scenarios.json").read_text()) if (tmp_path / "scenarios.json").exists() else True

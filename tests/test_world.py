@@ -57,8 +57,14 @@ def test_swept_distance_catches_a_pass_that_step_ends_miss():
     # robot goes (0,-0.5) -> (0,0.5), human (0,0.5) -> (0,-0.5): at both ends they are 1 m apart
     traj = np.array([[[0.0, -0.5], [0.0, 0.5]], [[0.0, 0.5], [0.0, -0.5]]])
     d_h, d_w, d_r, d_g = swept_distances(
-        traj, np.array([0.3, 0.3]), np.array([0]), np.array([True, False]),
-        np.array([True, True]), np.zeros((0, 4)), 0.05, np.array([[0.0, 4.0], [0.0, -4.0]]),
+        traj,
+        np.array([0.3, 0.3]),
+        np.array([0]),
+        np.array([True, False]),
+        np.array([True, True]),
+        np.zeros((0, 4)),
+        0.05,
+        np.array([[0.0, 4.0], [0.0, -4.0]]),
     )
     end = np.linalg.norm(traj[-1, 0] - traj[-1, 1]) - 0.6
     assert end > 0  # a step-end check sees no collision
@@ -70,8 +76,14 @@ def test_swept_distance_catches_a_pass_that_step_ends_miss():
 def test_swept_wall_distance_of_a_path_crossing_a_wall():
     traj = np.array([[[0.0, -1.0]], [[0.0, 1.0]]])
     _, d_w, _, _ = swept_distances(
-        traj, np.array([0.3]), np.array([0]), np.array([True]), np.array([True]),
-        np.array([[-1.0, 0.0, 1.0, 0.0]]), 0.05, np.array([[0.0, 4.0]]),
+        traj,
+        np.array([0.3]),
+        np.array([0]),
+        np.array([True]),
+        np.array([True]),
+        np.array([[-1.0, 0.0, 1.0, 0.0]]),
+        0.05,
+        np.array([[0.0, 4.0]]),
     )
     assert np.isclose(d_w[0], -0.35)
 

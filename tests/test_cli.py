@@ -1,0 +1,103 @@
+"""The crowdbench command: help, user errors as one line with exit 2, an end-to-end run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from crowdbench.cli import main
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "crowdbench.cli", *args], capture_output=True, text=True
+    )
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        ((), "required"),
+        (("run",), "required"),
+        (
+            ("run", "low_density", "--planner", "nope", "--out", "X"),
+            "unknown planner 'nope' (available: ",
+        ),
+        (("run", "missing.yaml", "--planner", "orca", "--out", "X"), "no such file"),
+        (
+            ("run", "low_density", "--planner", "orca", "--seeds", "0", "--out", "X"),
+            "positive integer",
+        ),
+        (
+            ("run", "low_density", "--planner", "orca", "--episodes", "x", "--out", "X"),
+            "positive integer",
+        ),
+        (("run", "low_density", "--planner", "orca:horizon=2", "--out", "X"), "unknown key"),
+        (("run", "low_density", "--planner", "orca", "--planner", "orca", "--out", "X"), "twice"),
+        (("leaderboard", "nowhere", "--out", "X"), "no such results file"),
+        (("scenarios", "validate", "missing.yaml"), "no such file"),
+        (("frobnicate",), "invalid choice"),
+    ],
+)
+def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, args, fragment):
+    args = tuple(str(tmp_path / a) if a == "X" else a for a in args)
+    assert main(list(args)) == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err, err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_bad_yaml_through_the_cli_names_file_and_key(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nlayout: {type: circle_crossing}\nhumans: {count: 5, radius: -1}\n")
+    assert main(["run", str(bad), "--planner", "orca", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "humans[0].radius" in err
+
+
+@pytest.mark.parametrize("command", ["run", "leaderboard", "planners", "scenarios", "train"])
+def test_every_command_has_help(command):
+    out = _cli(command, "--help")
+    assert out.returncode == 0 and "usage: crowdbench" in out.stdout
+
+
+def test_planners_and_scenarios_list(capsys):
+    assert main(["planners"]) == 0
+    out = capsys.readouterr().out
+    assert "orca" in out and "time_horizon: float = 5.0 s" in out
+    assert main(["scenarios"]) == 0
+    assert "high_density: circle_crossing, 20 humans" in capsys.readouterr().out
+    assert main(["scenarios", "validate"]) == 0
+
+
+def test_run_then_leaderboard_end_to_end(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert (
+        main(
+            [
+                "run",
+                "low_density",
+                "--planner",
+                "orca_full",
+                "--planner",
+                "linear",
+                "--seeds",
+                "2",
+                "--episodes",
+                "3",
+                "--workers",
+                "1",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb")]) == 0
+    text = capsys.readouterr().out
+    assert "| orca_full |" in text and "| linear |" in text
+    for name in ("leaderboard.md", "leaderboard.csv", "leaderboard.html", "leaderboard.json"):
+        assert (tmp_path / "lb" / name).exists()

@@ -1,0 +1,88 @@
+"""Leaderboards from results: per-seed scores, ranking, refusal to mix definitions."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import pytest
+
+from crowdbench import leaderboard as lb
+from crowdbench.runner import ResultsError, _write_manifest
+from crowdbench.scenario import resolve_scenario
+
+SPEC = resolve_scenario("low_density")
+
+
+def _rec(planner, seed, k, outcome, commit="abc", digest=None):
+    straight = [[0.0, -4.0 + 0.25 * i] for i in range(33)]
+    return {
+        "kind": "episode",
+        "suite": SPEC.name,
+        "scenario_hash": digest or SPEC.digest(),
+        "planner": planner,
+        "training": None,
+        "seed": seed,
+        "episode": k,
+        "robot": 0,
+        "outcome": outcome,
+        "time": 8.0,
+        "optimal_time": 8.0,
+        "positions": straight,
+        "distances": [1.0] * 32,
+        "code": {"version": "0.1.0", "commit": commit},
+    }
+
+
+def _manifest(tmp_path):
+    _write_manifest(tmp_path, SPEC)
+    return json.loads((tmp_path / "scenarios.json").read_text())
+
+
+def test_rows_are_ranked_by_mean_composite_and_scored_per_seed(tmp_path):
+    recs = []
+    for seed in (0, 1):
+        for k in range(10):
+            recs.append(_rec("good", seed, k, "success"))
+            # 'bad' collides in 1 of 10 episodes on seed 0 and 3 of 10 on seed 1
+            recs.append(
+                _rec("bad", seed, k, "collision" if k < (1 if seed == 0 else 3) else "success")
+            )
+    boards = lb.build_boards(recs, _manifest(tmp_path))
+    rows = boards[0].rows
+    assert [r.planner for r in rows] == ["good", "bad"]
+    bad = rows[1]
+    # F_saf per seed: 1 / (1 + (0.1/0.05)^4) = 1/17 and 1 / (1 + 6^4) = 1/1297
+    assert bad.stats["F_saf"].mean == pytest.approx((1 / 17 + 1 / 1297) / 2)
+    assert bad.stats["M_cr"].mean == pytest.approx(0.2)
+    assert rows[0].stats["F_saf"].mean == 1.0 and rows[0].stats["F_effic"].mean == 1.0
+    md = lb.to_markdown(boards)
+    assert "| good | - | **" in md  # the best composite is bold
+    table = list(csv.DictReader(io.StringIO(lb.to_csv(boards))))
+    assert table[0]["planner"] == "good" and table[0]["rank"] == "1"
+
+
+def test_mixed_code_versions_or_definitions_are_refused(tmp_path):
+    manifest = _manifest(tmp_path)
+    mixed = [_rec("a", 0, 0, "success", commit="one"), _rec("a", 0, 1, "success", commit="two")]
+    with pytest.raises(ResultsError, match="mix code versions"):
+        lb.build_boards(mixed, manifest)
+    assert lb.build_boards(mixed, manifest, allow_mixed=True)
+    other = [_rec("a", 0, 0, "success"), _rec("a", 0, 1, "success", digest="ffff")]
+    with pytest.raises(ResultsError, match="mix 2 scenario definitions"):
+        lb.build_boards(other, manifest)
+
+
+def test_unknown_scenario_definition_is_an_error():
+    with pytest.raises(ResultsError, match="not in any scenarios.json"):
+        lb.build_boards([_rec("a", 0, 0, "success")], {})
+
+
+def test_html_page_is_self_contained_and_sortable(tmp_path):
+    boards = lb.build_boards(
+        [_rec("a", 0, 0, "success"), _rec("b", 0, 0, "timeout")], _manifest(tmp_path)
+    )
+    page = lb.to_html(boards)
+    assert "<script>" in page and "http" not in page.replace("http-equiv", "")
+    assert "addEventListener('click'" in page
