@@ -33,12 +33,13 @@ from crowdbench.scenario import Scenario, resolve_scenario
 from crowdbench.sim import CrowdSim
 
 ScenarioLike = str | Path | Scenario | Mapping[str, Any]
+RENDER_MODES = ("human", "rgb_array")
 
 
 class CrowdEnv(ParallelEnv):
     """A crowd-navigation scenario as a PettingZoo ``ParallelEnv``."""
 
-    metadata = {"name": "crowdbench_v0", "render_modes": ["human", "rgb_array"], "render_fps": 4}
+    metadata = {"name": "crowdbench_v0", "render_modes": list(RENDER_MODES), "render_fps": 4}
 
     def __init__(
         self,
@@ -66,8 +67,8 @@ class CrowdEnv(ParallelEnv):
         spec = resolve_scenario(scenario)
         if overrides:
             spec = spec.replace(**overrides)
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None")
         self.scenario = spec
         self.render_mode = render_mode
         self.possible_agents_all = spec.agent_names
@@ -135,7 +136,9 @@ class CrowdEnv(ParallelEnv):
         for n in names:
             i = self._index[n]
             shape = self.sim.shapes[i]
-            rows = self.sim.rows_of(self._obs, np.array([i]), shape.max_neighbors, shape.max_obstacles)
+            rows = self.sim.rows_of(
+                self._obs, np.array([i]), shape.max_neighbors, shape.max_obstacles
+            )
             out[n] = {k: v[0] for k, v in rows.items()}
         return out
 
@@ -149,7 +152,9 @@ class CrowdEnv(ParallelEnv):
                 raise KeyError(f"no action for live agent {name!r}")
             a = np.asarray(actions[name], dtype=float).reshape(-1)
             if a.shape != (2,) or not np.all(np.isfinite(a)):
-                raise ValueError(f"action of {name!r} must be 2 finite numbers, got {actions[name]!r}")
+                raise ValueError(
+                    f"action of {name!r} must be 2 finite numbers, got {actions[name]!r}"
+                )
             desired[self._index[name]] = a
         res = self.sim.step(desired)
         self._obs = self.sim.observations()

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from crowdbench.observation import ObservationShape, observe
-from crowdbench.planner import Observation, Planner
+from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 from crowdbench.reward import reward_terms
 from crowdbench.scenario import Episode, PlannerRef, Scenario
@@ -126,22 +126,21 @@ class CrowdSim:
         self.episode: Episode | None = None
 
     def _make_groups(self) -> list[Group]:
+        """One group per planner (robots and humans apart), plus the user's agents."""
         spec = self.scenario
-        members: dict[str, tuple[PlannerRef | Planner | None, list[int], list[tuple]]] = {}
         controlled = set(self.controlled.tolist())
+        # (group key, planner or ref, agent index, (range, K, M) asked by the scenario, robot?)
+        entries: list[tuple[str, PlannerRef | Planner | None, int, tuple, bool]] = []
+        sense: tuple
         for i, robot in enumerate(spec.robots):
-            sense = (robot.sensing_range, robot.max_neighbors, robot.max_obstacles, True)
+            sense = (robot.sensing_range, robot.max_neighbors, robot.max_obstacles)
             if i in controlled:
-                members.setdefault("user:robot", (None, [], []))
-                members["user:robot"][1].append(i)
-                members["user:robot"][2].append(sense)
+                entries.append(("user:robot", None, i, sense, True))
             elif isinstance(robot.planner, PlannerRef):
                 key = "robot:" + planner_key(robot.planner)
-                members.setdefault(key, (robot.planner, [], []))[1].append(i)
-                members[key][2].append(sense)
+                entries.append((key, robot.planner, i, sense, True))
             elif self.robot_planner is not None:
-                members.setdefault("robot:under_test", (self.robot_planner, [], []))[1].append(i)
-                members["robot:under_test"][2].append(sense)
+                entries.append(("robot:under_test", self.robot_planner, i, sense, True))
             else:
                 raise ValueError(
                     f"robot_{i} has no planner: give one in the scenario, pass robot_planner, "
@@ -150,37 +149,29 @@ class CrowdSim:
         index = self.n_robots
         for group in spec.humans:
             assert isinstance(group.planner, PlannerRef)
-            key = "human:" + planner_key(group.planner)
+            sense = (group.sensing_range, group.max_neighbors, group.max_obstacles)
             for _ in range(group.count):
-                sense = (group.sensing_range, group.max_neighbors, group.max_obstacles, False)
-                k = "user:human" if index in controlled else key
-                ref = None if index in controlled else group.planner
-                members.setdefault(k, (ref, [], []))[1].append(index)
-                members[k][2].append(sense)
+                if index in controlled:
+                    entries.append(("user:human", None, index, sense, False))
+                else:
+                    key = "human:" + planner_key(group.planner)
+                    entries.append((key, group.planner, index, sense, False))
                 index += 1
         groups = []
-        for key, (ref, rows, senses) in members.items():
-            planner: Planner | None
+        for key in dict.fromkeys(e[0] for e in entries):
+            members = [e for e in entries if e[0] == key]
+            ref = members[0][1]
             planner = make_planner(ref.name, **ref.params) if isinstance(ref, PlannerRef) else ref
-            wants = planner.sensing() if planner is not None else None
-            ranges, ks, ms = [], [], []
-            for rng, k, m, robot in senses:
-                if robot:  # SPEC 1: the robot senses within its own range, whatever its planner
-                    ranges.append(rng)
-                    ks.append(wants.max_neighbors if wants and wants.max_neighbors is not None else k)
-                    ms.append(wants.max_obstacles if wants and wants.max_obstacles is not None else m)
-                else:
-                    ranges.append(_first(rng, wants.range if wants else None, DEFAULT_HUMAN_RANGE))
-                    ks.append(_first(k, wants.max_neighbors if wants else None, DEFAULT_MAX_NEIGHBORS))
-                    ms.append(_first(m, wants.max_obstacles if wants else None, DEFAULT_MAX_OBSTACLES))
+            wants = planner.sensing() if planner is not None else Sensing()
+            senses = [_sensing(wants, sense, robot) for _, _, _, sense, robot in members]
             groups.append(
                 Group(
                     key=key,
                     planner=planner,
-                    rows=np.array(rows, dtype=np.int64),
-                    sensing_range=np.array(ranges, dtype=np.float32),
-                    max_neighbors=int(max(ks)),
-                    max_obstacles=int(max(ms)),
+                    rows=np.array([e[2] for e in members], dtype=np.int64),
+                    sensing_range=np.array([r for r, _, _ in senses], dtype=np.float32),
+                    max_neighbors=int(max(k for _, k, _ in senses)),
+                    max_obstacles=int(max(m for _, _, m in senses)),
                 )
             )
         return groups
@@ -376,6 +367,27 @@ def call_planner(planner: Planner, obs: Observation, key: str) -> np.ndarray:
     if not np.all(np.isfinite(out)):
         raise PlannerError(f"planner {key} returned non-finite velocities")
     return out
+
+
+def _sensing(wants: Sensing, asked: tuple, robot: bool) -> tuple[float, int, int]:
+    """Range, K and M of one agent from what the scenario asks and its planner wants.
+
+    A robot always senses within its own range (SPEC section 1: 5 m), taking K and M from
+    its planner where the planner says; a human takes the scenario's values where given,
+    else its planner's (ORCA: its neighbour distance), else the module defaults.
+    """
+    rng, k, m = asked
+    if robot:
+        return (
+            float(rng),
+            int(_first(wants.max_neighbors, k)),
+            int(_first(wants.max_obstacles, m)),
+        )
+    return (
+        float(_first(rng, wants.range, DEFAULT_HUMAN_RANGE)),
+        int(_first(k, wants.max_neighbors, DEFAULT_MAX_NEIGHBORS)),
+        int(_first(m, wants.max_obstacles, DEFAULT_MAX_OBSTACLES)),
+    )
 
 
 def _first(*values: float | int | None) -> float | int:

@@ -275,6 +275,8 @@ def _swept(traj, radii, robots, is_robot, active, segs, half, goals):  # pragma:
         gx = goals[i, 0]
         gy = goals[i, 1]
         for s in range(n_sub):
-            d = _point_segment(gx, gy, traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1])
+            d = _point_segment(
+                gx, gy, traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1]
+            )
             d_goal[r] = min(d_goal[r], d)
     return d_human, d_wall, d_robot, d_goal
