@@ -60,6 +60,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--first-seed", type=_non_negative, help="first seed (default: the suite's)")
     run.add_argument("--workers", type=_positive, help="worker processes (default: every core)")
     run.add_argument("--out", required=True, help="output folder (a rerun resumes it)")
+    run.add_argument(
+        "--planner-timeout",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="limit on one planner call in seconds; a call past it is a planner_error (30)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     lb = sub.add_parser("leaderboard", help="rank planners from results files")
@@ -126,6 +133,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         first_seed=args.first_seed,
         workers=args.workers,
         progress=not args.no_progress,
+        planner_timeout=args.planner_timeout if args.planner_timeout > 0 else None,
     )
     print(f"results: {path}")
     return 0

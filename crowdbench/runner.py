@@ -12,16 +12,22 @@ Results files are data: JSON only, never executed nor unpickled.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import faulthandler
 import fcntl
 import json
 import math
 import multiprocessing as mp
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +42,8 @@ from crowdbench.sim import CrowdSim, PlannerError
 RESULTS_NAME = "results.jsonl"
 ROUND_DIGITS = 5  # positions and distances are stored to 10 micrometres
 FORMAT_VERSION = 1
+MAX_WORKER_DEATHS = 2  # an episode whose worker dies this often is recorded as planner_error
+PLANNER_TIMEOUT = 30.0  # s: a planner call that takes longer is a planner_error
 
 
 class ResultsError(ValueError):
@@ -133,13 +141,16 @@ def episode_record(
     """Play episode ``k`` of ``seed`` with ``planner`` driving the robots; one record a robot."""
     sim.reset(seed, k)
     n_r = sim.n_robots
+    timeout = _WORKER.get("timeout", PLANNER_TIMEOUT)
     positions = [sim.positions[:n_r].copy()]
     distances: list[np.ndarray] = []
     reason = None
     try:
         while not sim.done:
             obs = sim.observations()
-            res = sim.step(sim.planned(obs))
+            with _deadline(timeout):
+                desired = sim.planned(obs)
+            res = sim.step(desired)
             positions.append(sim.positions[:n_r].copy())
             distances.append(np.where(res.was_active, res.d_human, np.nan))
     except PlannerError as exc:
@@ -183,14 +194,62 @@ def episode_record(
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(scenario_dict: dict, choices: list[PlannerChoice], code: dict) -> None:
+class PlannerTimeout(Exception):
+    """A planner call ran past the per-call time limit."""
+
+
+@contextlib.contextmanager
+def _deadline(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`PlannerTimeout` inside the block after ``seconds`` (main thread only)."""
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(signum: int, frame: Any) -> None:
+        raise PlannerTimeout(f"planner call took longer than {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _init_worker(
+    scenario_dict: dict,
+    choices: list[PlannerChoice],
+    code: dict,
+    running: Any = None,
+    slots: Any = None,
+    timeout: float | None = PLANNER_TIMEOUT,
+) -> None:
+    faulthandler.disable()  # a plugin that crashes its worker is reported by the parent
     _WORKER["code"] = code
+    _WORKER["timeout"] = timeout
+    _WORKER["running"] = running
+    if slots is not None:
+        with slots.get_lock():
+            _WORKER["slot"] = slots.value
+            slots.value += 1
     _WORKER["scenario"] = from_dict(scenario_dict, "<run>")
     _WORKER["choices"] = choices
     _WORKER["sims"] = {}
 
 
 def _play(job: Job) -> list[dict[str, Any]]:
+    running = _WORKER.get("running")
+    if running is not None:  # tell the parent what this worker plays, should it die
+        i = 3 * _WORKER["slot"]
+        running[i + 1], running[i + 2], running[i] = job.seed, job.episode, job.planner
+    records = _play_here(job)
+    if running is not None:
+        running[3 * _WORKER["slot"]] = -1
+    return records
+
+
+def _play_here(job: Job) -> list[dict[str, Any]]:
     scenario: Scenario = _WORKER["scenario"]
     choice: PlannerChoice = _WORKER["choices"][job.planner]
     sims = _WORKER["sims"]
@@ -262,7 +321,7 @@ def run_suite(
     first_seed: int | None = None,
     workers: int | None = None,
     progress: bool = True,
-    chunk: int = 4,
+    planner_timeout: float | None = PLANNER_TIMEOUT,
 ) -> Path:
     """Run ``planners`` on ``scenario`` and append every episode to ``out/results.jsonl``.
 
@@ -273,7 +332,7 @@ def run_suite(
         seeds, episodes, first_seed: override the suite's protocol.
         workers: worker processes (default: every core; 1 runs in this process).
         progress: show a progress bar (episodes done, rate, ETA) on stderr.
-        chunk: episodes handed to a worker at a time.
+        planner_timeout: limit on one planner call (s); a call past it is a planner error.
 
     Returns the results file.
     """
@@ -310,7 +369,7 @@ def run_suite(
     workers = workers or os.cpu_count() or 1
     bar = _progress(total, total - len(jobs), progress, f"{scenario.name}")
     try:
-        for records in _execute(scenario, choices, jobs, workers, chunk):
+        for records in _execute(scenario, choices, jobs, workers, planner_timeout):
             blob = b"".join(json.dumps(r, separators=(",", ":")).encode() + b"\n" for r in records)
             os.write(fd, blob)  # one write of whole lines: O_APPEND keeps them whole
             os.fsync(fd)
@@ -322,21 +381,93 @@ def run_suite(
 
 
 def _execute(
-    scenario: Scenario, choices: list[PlannerChoice], jobs: list[Job], workers: int, chunk: int
+    scenario: Scenario,
+    choices: list[PlannerChoice],
+    jobs: list[Job],
+    workers: int,
+    timeout: float | None,
 ) -> Iterator[list[dict[str, Any]]]:
+    """Play ``jobs`` and yield each one's records as it finishes.
+
+    A worker process that dies (a segfault in a plugin, a kill) breaks the pool. The pool is
+    replaced; the episodes that were running then are suspects and are played again one at a
+    time, each in a pool of its own, so that the one that kills its worker is found. A
+    suspect that kills its worker again is recorded as ``planner_error``; the others go on.
+    """
     if not jobs:
         return
     spec = scenario.to_dict()
     code = code_version()
     if workers <= 1:
-        _init_worker(spec, choices, code)
+        _init_worker(spec, choices, code, timeout=timeout)
         for job in jobs:
             yield _play(job)
         return
-    # fork: workers start at once and need no `if __name__ == "__main__"` guard in scripts
-    ctx = mp.get_context("fork")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(spec, choices, code)) as pool:
-        yield from pool.imap_unordered(_play, jobs, chunksize=chunk)
+    ctx = mp.get_context("fork")  # workers start at once; scripts need no __main__ guard
+    pending = dict.fromkeys(jobs)
+    deaths: dict[Job, int] = {}
+    suspects: list[Job] = []
+    while pending:
+        batch, n = (suspects[:1], 1) if suspects else (list(pending), workers)
+        running = ctx.Array("q", [-1] * (3 * n), lock=False)  # slot -> job a worker is playing
+        slots = ctx.Value("i", 0)
+        with ProcessPoolExecutor(
+            n, mp_context=ctx, initializer=_init_worker,
+            initargs=(spec, choices, code, running, slots, timeout),
+        ) as pool:
+            futures = {pool.submit(_play, job): job for job in batch}
+            try:
+                for fut in as_completed(futures):
+                    job = futures[fut]
+                    records = fut.result()
+                    del pending[job]
+                    if job in suspects:
+                        suspects.remove(job)
+                    yield records
+            except BrokenProcessPool:
+                hit = {
+                    Job(int(running[3 * i]), int(running[3 * i + 1]), int(running[3 * i + 2]))
+                    for i in range(n)
+                    if running[3 * i] >= 0
+                }
+                for job in [j for j in batch if j in hit and j in pending]:
+                    deaths[job] = deaths.get(job, 0) + 1
+                    if deaths[job] >= MAX_WORKER_DEATHS:
+                        del pending[job]
+                        if job in suspects:
+                            suspects.remove(job)
+                        yield _lost_records(scenario, choices[job.planner], job, code)
+                    elif job not in suspects:
+                        suspects.append(job)
+
+
+def _lost_records(
+    scenario: Scenario, choice: PlannerChoice, job: Job, code: dict[str, str]
+) -> list[dict[str, Any]]:
+    """Records for an episode whose worker died every time it was tried."""
+    return [
+        {
+            "kind": "episode",
+            "format": FORMAT_VERSION,
+            "suite": scenario.name,
+            "scenario_hash": scenario.digest(),
+            "planner": choice.label,
+            "planner_name": choice.name,
+            "planner_params": dict(choice.params),
+            "training": None,
+            "code": code,
+            "seed": job.seed,
+            "episode": job.episode,
+            "robot": r,
+            "outcome": "planner_error",
+            "reason": f"worker process died {MAX_WORKER_DEATHS} times playing this episode",
+            "time": 0.0,
+            "optimal_time": math.dist(robot.start, robot.goal) / robot.v_max,
+            "positions": [list(robot.start)],
+            "distances": [],
+        }
+        for r, robot in enumerate(scenario.robots)
+    ]
 
 
 def _write_manifest(out: Path, scenario: Scenario) -> None:
