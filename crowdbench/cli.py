@@ -86,6 +86,11 @@ def _parser() -> argparse.ArgumentParser:
     sc.add_argument("action", nargs="?", default="list", choices=["list", "validate"])
     sc.add_argument("files", nargs="*", help="suite files to validate")
 
+    ve = sub.add_parser("verify", help="replay a sample of a results file and compare exactly")
+    ve.add_argument("results", help="a results.jsonl file or the folder holding it")
+    ve.add_argument("--sample", type=_positive, default=20, help="episodes to replay (20)")
+    ve.add_argument("--seed", type=_non_negative, default=0, help="seed of the sampling (0)")
+
     tr = sub.add_parser("train", help="train a learned policy with rsl-rl PPO")
     tr.add_argument("config", help="training config YAML (see training/)")
     tr.add_argument("--out", help="run folder (default: runs/train/<config name>)")
@@ -212,6 +217,17 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 2 if failed else 0
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from crowdbench.runner import verify
+
+    checked, problems, code = verify(args.results, sample=args.sample, rng_seed=args.seed)
+    for line in problems:
+        print(f"mismatch: {line}")
+    status = "reproduced exactly" if not problems else f"{len(problems)} did not reproduce"
+    print(f"{checked} episodes replayed with code {code['commit'][:12]}: {status}")
+    return 1 if problems else 0
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from crowdbench.training.train import train
 
@@ -226,6 +242,7 @@ COMMANDS = {
     "leaderboard": _cmd_leaderboard,
     "planners": _cmd_planners,
     "scenarios": _cmd_scenarios,
+    "verify": _cmd_verify,
     "train": _cmd_train,
 }
 

@@ -516,3 +516,56 @@ def timed(fn: Any) -> tuple[Any, float]:
     t0 = time.perf_counter()
     value = fn()
     return value, time.perf_counter() - t0
+
+
+COMPARED = ("outcome", "time", "positions", "distances", "reason")
+
+
+def verify(
+    path: str | Path, *, sample: int = 20, rng_seed: int = 0
+) -> tuple[int, list[str], dict[str, str]]:
+    """Play a random sample of a results file's episodes again and compare them exactly.
+
+    Returns ``(episodes checked, one line per mismatch, code version now)``. The scenario is
+    rebuilt from the definition kept beside the results (by hash), the planner from its
+    recorded name and parameters.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / RESULTS_NAME
+    records = read_results(path)
+    if not records:
+        raise ResultsError(f"{path}: no episodes to verify")
+    manifest = load_manifest(path.parent)
+    episodes: dict[tuple, list[dict]] = {}
+    for r in records:
+        key = (r["scenario_hash"], r["planner"], r["seed"], r["episode"])
+        episodes.setdefault(key, []).append(r)
+    keys = sorted(episodes, key=str)
+    pick = np.random.default_rng(rng_seed).permutation(len(keys))[: max(1, sample)]
+    problems = []
+    built: dict[tuple, tuple[CrowdSim, Planner, Scenario, PlannerChoice]] = {}
+    for i in sorted(pick):
+        digest, label, seed, k = keys[i]
+        recs = episodes[keys[i]]
+        if digest not in manifest:
+            raise ResultsError(f"{path}: scenario {digest} is not in scenarios.json beside it")
+        cache_key = (digest, label)
+        if cache_key not in built:
+            scenario = from_dict(manifest[digest]["definition"], f"{path} scenario {digest}")
+            choice = PlannerChoice(recs[0]["planner_name"], dict(recs[0]["planner_params"]))
+            planner = choice.build()
+            sim = CrowdSim(scenario, robot_planner=planner)
+            built[cache_key] = (sim, planner, scenario, choice)
+        sim, planner, scenario, choice = built[cache_key]
+        again = episode_record(sim, scenario, choice, planner, int(seed), int(k))
+        for old in recs:
+            new = again[int(old.get("robot", 0))]
+            for field in COMPARED:
+                if old.get(field) != new.get(field):
+                    problems.append(
+                        f"{label} seed {seed} episode {k} robot {old.get('robot', 0)}: "
+                        f"{field} differs"
+                    )
+                    break
+    return len(pick), problems, code_version()

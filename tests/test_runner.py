@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -158,3 +159,19 @@ def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):
             run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=1, workers=1, progress=False)
     finally:
         os.close(fd)
+
+
+def test_verify_replays_and_catches_a_tampered_record(tmp_path):
+    from crowdbench.runner import verify
+
+    path = run_suite(SUITE, ["orca_full", "sfm"], tmp_path, seeds=2, episodes=3, workers=1,
+                     progress=False)
+    checked, problems, _ = verify(path, sample=100)
+    assert checked == 12 and problems == []
+    lines = path.read_text().splitlines()
+    rec = json.loads(lines[4])
+    rec["positions"][3][0] += 1e-5
+    lines[4] = json.dumps(rec)
+    path.write_text("\n".join(lines) + "\n")
+    _, problems, _ = verify(path, sample=100)
+    assert len(problems) == 1 and "positions differs" in problems[0]
