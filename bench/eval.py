@@ -9,12 +9,16 @@ Usage: ``python bench/eval.py [--episodes N]``.
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from crowdbench.runner import read_results, run_suite
-from crowdbench.scenario import resolve_scenario
+# bench/planners.py would hide the planners package: the repository root comes first
+sys.path[0] = str(Path(__file__).resolve().parent.parent)
+
+from crowdbench.runner import read_results, run_suite  # noqa: E402
+from crowdbench.scenario import resolve_scenario  # noqa: E402
 
 
 def measure(suite: str, episodes: int, workers: int) -> tuple[float, float]:

@@ -124,7 +124,8 @@ def to_dict(obj: Any) -> Any:
 
 
 def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
+    shown = key if key.isprintable() and key.strip() == key and key else repr(key)
+    return f"{path}.{shown}" if path else shown
 
 
 def _kind(value: Any) -> str:

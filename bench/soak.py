@@ -1,0 +1,77 @@
+"""Soak test: mixed planners with injected faults, for a given wall time.
+
+Runs rounds of the suite runner on the low-density suite with healthy planners (orca_full,
+sfm, linear) mixed with faulty ones (raising, NaN, hanging, segfaulting workers), each round
+on new seeds, until ``--minutes`` have passed; then reads every results file back and prints
+episodes completed, faults injected, faults survived and episodes lost (must be 0).
+Usage: ``python bench/soak.py [--minutes 2] [--workers 2]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+# bench/planners.py would hide the planners package: the repository root comes first
+sys.path[:1] = [str(ROOT), str(ROOT / "tests")]  # and tests/ holds the faulty planners
+
+import faulty  # noqa: E402
+
+from crowdbench.runner import read_results, run_suite  # noqa: E402
+from crowdbench.scenario import resolve_scenario  # noqa: E402
+from crowdbench.sim import CrowdSim  # noqa: E402
+
+HEALTHY = ["orca_full", "sfm", "linear"]
+FAULTY = ["faulty:Raises", "faulty:ReturnsNaN", "faulty:Hangs", "faulty:Segfaults"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minutes", type=float, default=2.0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--episodes", type=int, default=10, help="episodes per seed and round")
+    args = parser.parse_args()
+    spec = resolve_scenario("low_density").replace(world={"time_limit": 15.0})
+    probe = CrowdSim(spec, robot_planner=faulty.Slow())
+    expected = lost = completed = injected = survived = 0
+    seed = 0
+    start = time.time()
+    with tempfile.TemporaryDirectory() as tmp:
+        while time.time() - start < args.minutes * 60:
+            out = Path(tmp) / f"round{seed}"
+            run_suite(spec, HEALTHY + FAULTY, out, seeds=1, first_seed=seed,
+                      episodes=args.episodes, workers=args.workers, progress=False,
+                      planner_timeout=0.2)
+            recs = read_results(out / "results.jsonl")
+            keys = {(r["planner"], r["episode"]) for r in recs}
+            want = {(p, k) for p in HEALTHY + FAULTY for k in range(args.episodes)}
+            expected += len(want)
+            lost += len(want - keys) + (len(recs) - len(keys))
+            completed += len(keys & want)
+            for r in recs:
+                if r["planner"] in ("faulty:Raises", "faulty:ReturnsNaN", "faulty:Hangs"):
+                    injected += 1
+                    survived += r["outcome"] == "planner_error"
+            for k in range(args.episodes):
+                probe.reset(seed, k)
+                obs = probe.group_observation(probe.observations(), probe.groups[0])
+                if faulty.segfaults_on(obs):
+                    injected += 1
+                    rec = [r for r in recs if r["planner"] == "faulty:Segfaults" and r["episode"] == k]
+                    survived += bool(rec) and rec[0]["outcome"] == "planner_error"
+            seed += 1
+    wall = time.time() - start
+    print(f"rounds: {seed}  wall: {wall:.0f} s  workers: {args.workers}")
+    print(f"episodes expected: {expected}  completed: {completed}")
+    print(f"faults injected: {injected}  survived: {survived}")
+    print(f"episodes lost: {lost}")
+    if lost or survived != injected:
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()
