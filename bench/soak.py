@@ -43,9 +43,17 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         while time.time() - start < args.minutes * 60:
             out = Path(tmp) / f"round{seed}"
-            run_suite(spec, HEALTHY + FAULTY, out, seeds=1, first_seed=seed,
-                      episodes=args.episodes, workers=args.workers, progress=False,
-                      planner_timeout=0.2)
+            run_suite(
+                spec,
+                HEALTHY + FAULTY,
+                out,
+                seeds=1,
+                first_seed=seed,
+                episodes=args.episodes,
+                workers=args.workers,
+                progress=False,
+                planner_timeout=0.2,
+            )
             recs = read_results(out / "results.jsonl")
             keys = {(r["planner"], r["episode"]) for r in recs}
             want = {(p, k) for p in HEALTHY + FAULTY for k in range(args.episodes)}
@@ -61,7 +69,9 @@ def main() -> None:
                 obs = probe.group_observation(probe.observations(), probe.groups[0])
                 if faulty.segfaults_on(obs):
                     injected += 1
-                    rec = [r for r in recs if r["planner"] == "faulty:Segfaults" and r["episode"] == k]
+                    rec = [
+                        r for r in recs if r["planner"] == "faulty:Segfaults" and r["episode"] == k
+                    ]
                     survived += bool(rec) and rec[0]["outcome"] == "planner_error"
             seed += 1
     wall = time.time() - start

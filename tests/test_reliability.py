@@ -30,8 +30,16 @@ TESTS = Path(__file__).parent
     ],
 )
 def test_a_faulty_planner_is_recorded_and_the_run_goes_on(tmp_path, planner, reason):
-    path = run_suite(SUITE, [planner, "linear"], tmp_path, seeds=1, episodes=2, workers=1,
-                     progress=False, planner_timeout=0.5)
+    path = run_suite(
+        SUITE,
+        [planner, "linear"],
+        tmp_path,
+        seeds=1,
+        episodes=2,
+        workers=1,
+        progress=False,
+        planner_timeout=0.5,
+    )
     recs = read_results(path)
     bad = [r for r in recs if r["planner"] == planner]
     good = [r for r in recs if r["planner"] == "linear"]
@@ -41,8 +49,9 @@ def test_a_faulty_planner_is_recorded_and_the_run_goes_on(tmp_path, planner, rea
 
 
 def test_an_episode_that_kills_its_worker_is_retried_then_recorded_as_failed(tmp_path):
-    path = run_suite(SUITE, ["faulty:Segfaults"], tmp_path, seeds=1, episodes=8, workers=2,
-                     progress=False)
+    path = run_suite(
+        SUITE, ["faulty:Segfaults"], tmp_path, seeds=1, episodes=8, workers=2, progress=False
+    )
     recs = {r["episode"]: r for r in read_results(path)}
     assert sorted(recs) == list(range(8))
     sim = CrowdSim(SUITE, robot_planner=faulty.Slow())  # senses as Segfaults does
@@ -66,12 +75,30 @@ def _children(pid: int) -> list[int]:
 def test_killing_a_worker_mid_run_loses_nothing(tmp_path):
     out = tmp_path / "run"
     env = dict(os.environ, PYTHONPATH=str(TESTS))
-    cmd = [sys.executable, "-m", "crowdbench.cli", "run", "low_density", "--planner", "faulty:Slow",
-           "--seeds", "1", "--episodes", "12", "--workers", "2", "--out", str(out), "--no-progress"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "crowdbench.cli",
+        "run",
+        "low_density",
+        "--planner",
+        "faulty:Slow",
+        "--seeds",
+        "1",
+        "--episodes",
+        "12",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     proc = subprocess.Popen(cmd, env=env)
     results = out / "results.jsonl"
     deadline = time.time() + 120
-    while time.time() < deadline and not (results.exists() and results.read_bytes().count(b"\n") >= 2):
+    while time.time() < deadline and not (
+        results.exists() and results.read_bytes().count(b"\n") >= 2
+    ):
         time.sleep(0.05)
     workers = [p for p in _children(proc.pid)]
     assert workers, "no worker processes found"
