@@ -48,10 +48,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--planner",
         action="append",
-        required=True,
         metavar="NAME",
         help="planner under test (repeatable): a registered name, 'pkg.mod:Class', or "
-        "NAME:key=value,key=value for parameters",
+        "NAME:key=value,key=value for parameters; default: the suite's 'planners' list",
     )
     run.add_argument("--seeds", type=_positive, help="number of seeds S (default: the suite's)")
     run.add_argument(
@@ -119,14 +118,21 @@ def _non_negative(text: str) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from crowdbench.runner import parse_planner, run_suite
+    from crowdbench.runner import parse_planner, run_suite, suite_planners
     from crowdbench.scenario import resolve_scenario
 
     scenario = resolve_scenario(args.suite)
     try:
-        planners = [parse_planner(p) for p in args.planner]
+        if args.planner:
+            planners = [parse_planner(p) for p in args.planner]
+        else:
+            planners = suite_planners(scenario)
     except ValueError as exc:
         raise UsageError(f"crowdbench run: {exc}") from None
+    if not planners:
+        raise UsageError(
+            f"crowdbench run: {args.suite} lists no planners: give --planner NAME"
+        )
     if len({p.label for p in planners}) != len(planners):
         raise UsageError(f"crowdbench run: a planner is listed twice: {args.planner}")
     path = run_suite(

@@ -120,6 +120,17 @@ def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
     return PlannerChoice(name, params)
 
 
+def suite_planners(scenario: Scenario) -> list[PlannerChoice]:
+    """The planners a suite lists, every sweep expanded to one choice per setting."""
+    out = []
+    for entry in scenario.planners:
+        if isinstance(entry, str):
+            out.append(parse_planner(entry))
+        else:
+            out += [PlannerChoice(entry.name, combo) for combo in entry.settings()]
+    return out
+
+
 @dataclasses.dataclass(frozen=True)
 class Job:
     """One episode to play."""

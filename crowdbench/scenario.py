@@ -44,6 +44,28 @@ def _planner_ref(value: str | PlannerRef | None) -> PlannerRef | None:
 
 
 @dataclasses.dataclass(frozen=True)
+class PlannerSweep:
+    """A planner under test, with fixed parameters and a grid to sweep.
+
+    ``{name: orca_full, sweep: {time_horizon: [2, 5, 10]}}`` runs three planners, one per
+    value; several swept keys run every combination. Each becomes a leaderboard row.
+    """
+
+    name: str = param(doc="registered planner name or 'package.module:Class'")
+    params: dict[str, Any] = param(factory=dict, doc="parameters shared by every setting")
+    sweep: dict[str, tuple[Any, ...]] = param(factory=dict, doc="parameter -> values to try")
+
+    def settings(self) -> list[dict[str, Any]]:
+        """Every parameter combination, in grid order."""
+        combos: list[dict[str, Any]] = [dict(self.params)]
+        for key, values in self.sweep.items():
+            if not values:
+                raise ValueError(f"sweep.{key}: give at least one value")
+            combos = [{**c, key: v} for c in combos for v in values]
+        return combos
+
+
+@dataclasses.dataclass(frozen=True)
 class RobotSpec:
     """One robot: start, goal, body and sensing (SPEC sections 1-2)."""
 
@@ -160,7 +182,12 @@ class Layout:
     kind: ClassVar[str] = ""
 
     def place(
-        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+        self,
+        rng: np.random.Generator,
+        radii: np.ndarray,
+        fixed: np.ndarray,
+        fixed_r: np.ndarray,
+        walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Draw humans' starts and goals ``(n, 2)`` clear of ``fixed`` points (robot ends)."""
         raise NotImplementedError
@@ -168,6 +195,13 @@ class Layout:
     def walls(self) -> np.ndarray:
         """Static wall segments ``(S, 4)`` of the layout (m)."""
         return np.zeros((0, 4))
+
+    def draw_walls(self, rng: np.random.Generator, keep_clear: np.ndarray) -> np.ndarray:
+        """The walls of one episode ``(S, 4)``: the fixed ones, unless the layout draws them.
+
+        ``keep_clear`` holds the robots' starts and goals ``(P, 2)``, which drawn walls avoid.
+        """
+        return self.walls()
 
     def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
         """A fresh random goal for a human at ``position`` (continuous flow)."""
@@ -184,6 +218,19 @@ def _clear(p: np.ndarray, r: float, pts: np.ndarray, radii: np.ndarray, gap: flo
     return bool(np.all(np.hypot(*(pts - p).T) >= radii + r + gap))
 
 
+def _wall_clear(p: np.ndarray, r: float, walls: np.ndarray, gap: float) -> bool:
+    """Whether a disc at ``p`` keeps ``gap`` from every wall segment."""
+    if len(walls) == 0:
+        return True
+    a, b = walls[:, :2], walls[:, 2:]
+    e = b - a
+    t = np.clip(
+        np.einsum("ij,ij->i", p - a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-12), 0, 1
+    )
+    d = np.hypot(*(p - (a + t[:, None] * e)).T)
+    return bool(np.all(d >= r + gap))
+
+
 def _rejection(
     draw: Any,
     rng: np.random.Generator,
@@ -192,9 +239,13 @@ def _rejection(
     fixed_r: np.ndarray,
     gap: float,
     what: str,
+    walls: np.ndarray,
     tries: int = 2000,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Place humans one by one, redrawing any start or goal that overlaps one placed before."""
+    """Place humans one by one, redrawing any start or goal that comes too close.
+
+    Too close: to a start or goal placed before, to a robot's start or goal, or to a wall.
+    """
     starts: list[np.ndarray] = []
     goals: list[np.ndarray] = []
     for i, r in enumerate(radii):
@@ -203,7 +254,12 @@ def _rejection(
             s_pts = np.array(starts + list(fixed)).reshape(-1, 2)
             g_pts = np.array(goals + list(fixed)).reshape(-1, 2)
             rr = np.concatenate([radii[:i], fixed_r])
-            if _clear(s, r, s_pts, rr, gap) and _clear(g, r, g_pts, rr, gap):
+            if (
+                _clear(s, r, s_pts, rr, gap)
+                and _clear(g, r, g_pts, rr, gap)
+                and _wall_clear(s, r, walls, gap)
+                and _wall_clear(g, r, walls, gap)
+            ):
                 starts.append(s)
                 goals.append(g)
                 break
@@ -227,7 +283,12 @@ class CircleCrossing(Layout):
     gap: float = param(0.2, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
 
     def place(
-        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+        self,
+        rng: np.random.Generator,
+        radii: np.ndarray,
+        fixed: np.ndarray,
+        fixed_r: np.ndarray,
+        walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Starts on the circle with noise; goals antipodal (CrowdNav's generator)."""
 
@@ -237,7 +298,7 @@ class CircleCrossing(Layout):
             p = p + g.uniform(-self.jitter / 2, self.jitter / 2, size=2)
             return p, -p
 
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
     def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
         """A random point of the circle (with the start jitter)."""
@@ -266,7 +327,12 @@ class SquareCrossing(Layout):
         return np.array([sign * g.uniform(0.0, self.width / 2), g.uniform(-0.5, 0.5) * self.width])
 
     def place(
-        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+        self,
+        rng: np.random.Generator,
+        radii: np.ndarray,
+        fixed: np.ndarray,
+        fixed_r: np.ndarray,
+        walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """CrowdNav's square crossing: start in one half, goal in the other."""
 
@@ -274,7 +340,7 @@ class SquareCrossing(Layout):
             sign = 1.0 if g.random() > 0.5 else -1.0
             return self._side_point(g, sign), self._side_point(g, -sign)
 
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
     def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
         """A random point in the half the human is not in."""
@@ -306,7 +372,12 @@ class Corridor(Layout):
         return np.array([x, y])
 
     def place(
-        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+        self,
+        rng: np.random.Generator,
+        radii: np.ndarray,
+        fixed: np.ndarray,
+        fixed_r: np.ndarray,
+        walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Half the crowd starts at each end and heads for the other."""
 
@@ -314,7 +385,7 @@ class Corridor(Layout):
             end = 1.0 if g.random() > 0.5 else -1.0
             return self._zone_point(g, end), self._zone_point(g, -end)
 
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
     def walls(self) -> np.ndarray:
         """The two long walls."""
@@ -357,7 +428,12 @@ class Bottleneck(Layout):
         )
 
     def place(
-        self, rng: np.random.Generator, radii: np.ndarray, fixed: np.ndarray, fixed_r: np.ndarray
+        self,
+        rng: np.random.Generator,
+        radii: np.ndarray,
+        fixed: np.ndarray,
+        fixed_r: np.ndarray,
+        walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Each human starts on a random side and heads for the other."""
 
@@ -365,7 +441,7 @@ class Bottleneck(Layout):
             side = 1.0 if g.random() > 0.5 else -1.0
             return self._zone_point(g, side), self._zone_point(g, -side)
 
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind)
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
     def walls(self) -> np.ndarray:
         """The wall in two pieces either side of the door."""
@@ -381,8 +457,58 @@ class Bottleneck(Layout):
         return max(self.wall_length / 2, self.zone_far) + 6.0
 
 
+@dataclasses.dataclass(frozen=True)
+class ObstacleField(SquareCrossing):
+    """Square crossing among random axis-aligned boxes, drawn anew for every episode.
+
+    Boxes keep ``clearance`` from the robots' starts and goals (so that a straight start is
+    always possible) and from each other; humans' starts and goals keep ``gap`` from them.
+    """
+
+    kind: ClassVar[str] = "obstacle_field"
+    n_obstacles: int = param(6, ge=0, le=200, doc="number of boxes")
+    size_min: float = param(0.4, unit="m", gt=0.0, le=50.0, doc="smallest side of a box")
+    size_max: float = param(1.2, unit="m", gt=0.0, le=50.0, doc="largest side of a box")
+    clearance: float = param(1.0, unit="m", ge=0.0, le=50.0, doc="free space around robot ends")
+
+    def __post_init__(self) -> None:
+        if self.size_min > self.size_max:
+            raise ValueError("obstacle_field size_min must not exceed size_max")
+
+    def draw_walls(self, rng: np.random.Generator, keep_clear: np.ndarray) -> np.ndarray:
+        """Boxes (4 segments each) placed by rejection inside the square."""
+        boxes: list[tuple[float, float, float, float]] = []  # cx, cy, half w, half h
+        ends = np.asarray(keep_clear, dtype=float).reshape(-1, 2)
+        half = self.width / 2
+        for _ in range(self.n_obstacles):
+            for _ in range(500):
+                hw, hh = rng.uniform(self.size_min, self.size_max, size=2) / 2
+                cx, cy = rng.uniform(-half + hw, half - hw), rng.uniform(-half + hh, half - hh)
+                near_end = np.any(
+                    (np.abs(ends[:, 0] - cx) < hw + self.clearance)
+                    & (np.abs(ends[:, 1] - cy) < hh + self.clearance)
+                )
+                overlap = any(
+                    abs(cx - bx) < hw + bw + self.gap and abs(cy - by) < hh + bh + self.gap
+                    for bx, by, bw, bh in boxes
+                )
+                if not near_end and not overlap:
+                    boxes.append((cx, cy, hw, hh))
+                    break
+            else:
+                raise ConfigError(
+                    f"layout {self.kind}: could not place {self.n_obstacles} boxes in a "
+                    f"{self.width} m square"
+                )
+        segs = []
+        for cx, cy, hw, hh in boxes:
+            x0, x1, y0, y1 = cx - hw, cx + hw, cy - hh, cy + hh
+            segs += [[x0, y0, x1, y0], [x1, y0, x1, y1], [x1, y1, x0, y1], [x0, y1, x0, y0]]
+        return np.array(segs, dtype=float).reshape(-1, 4)
+
+
 LAYOUTS: dict[str, type[Layout]] = {
-    cls.kind: cls for cls in (CircleCrossing, SquareCrossing, Corridor, Bottleneck)
+    cls.kind: cls for cls in (CircleCrossing, SquareCrossing, Corridor, Bottleneck, ObstacleField)
 }
 Layout.variants = LAYOUTS  # type: ignore[attr-defined]  # config.build picks by ``type``
 
@@ -405,6 +531,9 @@ class Scenario:
     reward: RewardSpec = param(factory=RewardSpec, doc="the learning robot's reward")
     scoring: ScoringSpec = param(factory=ScoringSpec, doc="scorer suite parameters")
     protocol: ProtocolSpec = param(factory=ProtocolSpec, doc="seeds and episodes of a full run")
+    planners: tuple[str | PlannerSweep, ...] = param(
+        (), doc="planners `crowdbench run` tests when given no --planner (sweeps expand)"
+    )
 
     @property
     def n_robots(self) -> int:
@@ -424,7 +553,11 @@ class Scenario:
         ]
 
     def segments(self) -> np.ndarray:
-        """All static wall segments ``(S, 4)``: the layout's and the extra ones (m)."""
+        """The fixed wall segments ``(S, 4)``: the layout's and the extra ones (m).
+
+        A layout that draws walls per episode (``obstacle_field``) adds its own to each
+        :class:`Episode`.
+        """
         extra = np.array(self.obstacles, dtype=float).reshape(-1, 4)
         return np.concatenate([self.layout.walls(), extra])
 
@@ -435,8 +568,12 @@ class Scenario:
         return float(max([self.layout.extent(), *[p + 6.0 for p in pts]]))
 
     def digest(self) -> str:
-        """A hash of the full definition: results of different definitions never mix."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
+        """A hash of the scene's definition: results of different definitions never mix.
+
+        The list of ``planners`` to test is not part of the scene, and not of the hash.
+        """
+        scene = {k: v for k, v in self.to_dict().items() if k != "planners"}
+        blob = json.dumps(scene, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
     def to_dict(self) -> dict[str, Any]:
@@ -492,7 +629,10 @@ def generate_episode(spec: Scenario, seed: int, k: int) -> Episode:
     r_radii = np.array([r.radius for r in spec.robots], dtype=float)
     fixed = np.concatenate([r_start, r_goal])
     fixed_r = np.concatenate([r_radii, r_radii])
-    h_start, h_goal = spec.layout.place(rng, h_radii, fixed, fixed_r)
+    walls = np.concatenate(
+        [spec.layout.draw_walls(rng, fixed), np.array(spec.obstacles, dtype=float).reshape(-1, 4)]
+    )
+    h_start, h_goal = spec.layout.place(rng, h_radii, fixed, fixed_r, walls)
     return Episode(
         seed=seed,
         index=k,
@@ -500,7 +640,7 @@ def generate_episode(spec: Scenario, seed: int, k: int) -> Episode:
         goals=np.concatenate([r_goal, h_goal]),
         radii=np.concatenate([r_radii, h_radii]),
         v_max=np.concatenate([np.array([r.v_max for r in spec.robots], dtype=float), h_vmax]),
-        segments=spec.segments(),
+        segments=walls,
         flow_seed=np.random.SeedSequence([seed, k, 1]),
     )
 

@@ -175,3 +175,17 @@ def test_verify_replays_and_catches_a_tampered_record(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     _, problems, _ = verify(path, sample=100)
     assert len(problems) == 1 and "positions differs" in problems[0]
+
+
+def test_suite_sweeps_expand_to_one_planner_per_setting():
+    from crowdbench.runner import suite_planners
+
+    spec = resolve_scenario("orca_sweep")
+    labels = [c.label for c in suite_planners(spec)]
+    assert labels == [
+        "orca_full(time_horizon=2.0)",
+        "orca_full(time_horizon=5.0)",
+        "orca_full(time_horizon=10.0)",
+    ]
+    # the list of planners is not part of the scene: same hash as without it
+    assert spec.digest() == spec.replace(planners=[]).digest()

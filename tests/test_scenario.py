@@ -125,3 +125,22 @@ def test_randomised_humans_stay_in_range():
 def test_scenario_replace_validates():
     with pytest.raises(ConfigError, match="world.dt"):
         resolve_scenario("low_density").replace(world={"dt": -1.0})
+
+
+def test_obstacle_field_draws_boxes_per_episode_clear_of_the_robot():
+    spec = resolve_scenario("obstacle_field")
+    a, b = spec.episode(0, 0), spec.episode(0, 1)
+    assert len(a.segments) == 4 * spec.layout.n_obstacles
+    assert not np.array_equal(a.segments, b.segments)
+    np.testing.assert_array_equal(a.segments, spec.episode(0, 0).segments)
+    for end in (spec.robots[0].start, spec.robots[0].goal):
+        x, y = end
+        for x1, y1, x2, y2 in a.segments:  # no box edge within the clearance of a robot end
+            assert max(abs(x1 - x), abs(y1 - y)) >= spec.layout.clearance - 1e-9 or (
+                max(abs(x2 - x), abs(y2 - y)) >= spec.layout.clearance - 1e-9
+            )
+
+
+def test_multi_robot_suite_has_three_robots_on_the_planner_under_test():
+    spec = resolve_scenario("multi_robot")
+    assert spec.n_robots == 3 and all(r.planner is None for r in spec.robots)
