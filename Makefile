@@ -29,9 +29,13 @@ demo: $(STAMP)
 
 # the published protocol (10 seeds x 500 episodes) for the model-based baselines
 BASELINES := --planner orca --planner orca_full --planner sfm --planner linear
+SUITES := low_density high_density square_crossing corridor bottleneck obstacle_field \
+	multi_robot randomized_humans
 leaderboards: $(STAMP)
-	$(BIN)/crowdbench run scenarios/low_density.yaml $(BASELINES) --out runs/leaderboards/low_density
-	$(BIN)/crowdbench run scenarios/high_density.yaml $(BASELINES) --out runs/leaderboards/high_density
+	for s in $(SUITES); do \
+		$(BIN)/crowdbench run scenarios/$$s.yaml $(BASELINES) --out runs/leaderboards/$$s || exit 1; \
+	done
+	$(BIN)/crowdbench run scenarios/orca_sweep.yaml --out runs/leaderboards/orca_sweep
 	$(BIN)/crowdbench leaderboard runs/leaderboards --out leaderboards --quiet
 
 lint: $(STAMP)
