@@ -204,7 +204,11 @@ def bench_orca() -> bool:
 
 
 def bench_sfm() -> bool:
-    """Social force model against its reference (to be added with planners/social_force.py)."""
+    """Social force model against pysocialforce (cost only: the models differ, see the print)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from sfm_bench import bench_sfm as run
+
+    run()
     return True
 
 
