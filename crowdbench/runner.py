@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 import crowdbench
+from crowdbench.config import ConfigError
 from crowdbench.planner import Planner
 from crowdbench.registry import make_planner
 from crowdbench.scenario import PlannerRef, Scenario, from_dict
@@ -150,7 +151,10 @@ def episode_record(
     code: dict[str, str] | None = None,
 ) -> list[dict[str, Any]]:
     """Play episode ``k`` of ``seed`` with ``planner`` driving the robots; one record a robot."""
-    sim.reset(seed, k)
+    try:
+        sim.reset(seed, k)
+    except ConfigError as exc:
+        raise ConfigError(f"{scenario.name}: episode {k} of seed {seed}: {exc}") from None
     n_r = sim.n_robots
     timeout = _WORKER.get("timeout", PLANNER_TIMEOUT)
     positions = [sim.positions[:n_r].copy()]
@@ -333,6 +337,8 @@ def run_suite(
     workers: int | None = None,
     progress: bool = True,
     planner_timeout: float | None = PLANNER_TIMEOUT,
+    backend: str = "local",
+    address: str | None = None,
 ) -> Path:
     """Run ``planners`` on ``scenario`` and append every episode to ``out/results.jsonl``.
 
@@ -344,9 +350,17 @@ def run_suite(
         workers: worker processes (default: every core; 1 runs in this process).
         progress: show a progress bar (episodes done, rate, ETA) on stderr.
         planner_timeout: limit on one planner call (s); a call past it is a planner error.
+        backend: ``"local"`` (a process pool here) or ``"ray"`` (tasks on a Ray cluster, whose
+            CPUs replace ``workers``; see :mod:`crowdbench.ray_backend`).
+        address: the Ray cluster (``HOST:PORT``); None: ``RAY_ADDRESS`` or a local instance.
 
     Returns the results file.
     """
+    if backend not in ("local", "ray"):
+        raise ValueError(f"backend {backend!r}: expected 'local' or 'ray'")
+    if address is not None and backend != "ray":
+        raise ValueError("address is for backend='ray' only")
+    execute = _ray_executor() if backend == "ray" else None
     choices = [parse_planner(p) for p in planners]
     labels = [c.label for c in choices]
     if len(set(labels)) != len(labels):
@@ -380,7 +394,12 @@ def run_suite(
     workers = workers or os.cpu_count() or 1
     bar = _progress(total, total - len(jobs), progress, f"{scenario.name}")
     try:
-        for records in _execute(scenario, choices, jobs, workers, planner_timeout):
+        stream = (
+            execute(scenario, choices, jobs, planner_timeout, address)
+            if execute is not None
+            else _execute(scenario, choices, jobs, workers, planner_timeout)
+        )
+        for records in stream:
             blob = b"".join(json.dumps(r, separators=(",", ":")).encode() + b"\n" for r in records)
             os.write(fd, blob)  # one write of whole lines: O_APPEND keeps them whole
             os.fsync(fd)
@@ -389,6 +408,17 @@ def run_suite(
         os.close(fd)
         bar.close()
     return path
+
+
+def _ray_executor() -> Any:
+    """``crowdbench.ray_backend.execute_ray``, imported only when asked for (Ray is optional)."""
+    try:
+        from crowdbench.ray_backend import execute_ray
+    except ModuleNotFoundError as exc:
+        if exc.name != "ray":
+            raise
+        raise ConfigError("install the ray extra: pip install 'crowdbench[ray]'") from None
+    return execute_ray
 
 
 def _execute(
@@ -428,13 +458,7 @@ def _execute(
         ) as pool:
             futures = {pool.submit(_play, job): job for job in batch}
             try:
-                for fut in as_completed(futures):
-                    job = futures[fut]
-                    records = fut.result()
-                    del pending[job]
-                    if job in suspects:
-                        suspects.remove(job)
-                    yield records
+                yield from _drain(futures, pending, suspects)
             except BrokenProcessPool:
                 hit = {
                     Job(int(running[3 * i]), int(running[3 * i + 1]), int(running[3 * i + 2]))
@@ -450,6 +474,26 @@ def _execute(
                         yield _lost_records(scenario, choices[job.planner], job, code)
                     elif job not in suspects:
                         suspects.append(job)
+
+
+def _drain(
+    futures: dict[Any, Job], pending: dict[Job, None], suspects: list[Job]
+) -> Iterator[list[dict[str, Any]]]:
+    """Yield finished jobs' records; on any error but a dead worker, cancel the rest at once."""
+    try:
+        for fut in as_completed(futures):
+            job = futures[fut]
+            records = fut.result()
+            del pending[job]
+            if job in suspects:
+                suspects.remove(job)
+            yield records
+    except BrokenProcessPool:
+        raise
+    except BaseException:
+        for fut in futures:
+            fut.cancel()  # the pool's shutdown must not wait for thousands of queued episodes
+        raise
 
 
 def _lost_records(

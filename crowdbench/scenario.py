@@ -27,6 +27,7 @@ from crowdbench.config import ConfigError, build, param, to_dict
 
 ScenarioError = ConfigError
 MAX_AGENTS = 1000  # a suite with more agents than this is refused as a likely typo
+ZONE_MARGIN = 0.5  # m: start zones keep a 0.3 m human clear of walls and ends, with a gap
 
 
 @dataclasses.dataclass(frozen=True)
@@ -250,7 +251,7 @@ def _rejection(
     goals: list[np.ndarray] = []
     for i, r in enumerate(radii):
         for _ in range(tries):
-            s, g = draw(rng)
+            s, g = draw(rng, i)
             s_pts = np.array(starts + list(fixed)).reshape(-1, 2)
             g_pts = np.array(goals + list(fixed)).reshape(-1, 2)
             rr = np.concatenate([radii[:i], fixed_r])
@@ -292,7 +293,7 @@ class CircleCrossing(Layout):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Starts on the circle with noise; goals antipodal (CrowdNav's generator)."""
 
-        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
             a = g.uniform(0.0, 2 * math.pi)
             p = self.radius * np.array([math.cos(a), math.sin(a)])
             p = p + g.uniform(-self.jitter / 2, self.jitter / 2, size=2)
@@ -336,7 +337,7 @@ class SquareCrossing(Layout):
     ) -> tuple[np.ndarray, np.ndarray]:
         """CrowdNav's square crossing: start in one half, goal in the other."""
 
-        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
             sign = 1.0 if g.random() > 0.5 else -1.0
             return self._side_point(g, sign), self._side_point(g, -sign)
 
@@ -358,7 +359,7 @@ class Corridor(Layout):
     kind: ClassVar[str] = "corridor"
     length: float = param(14.0, unit="m", gt=0.0, le=500.0, doc="length of the walls (along y)")
     width: float = param(3.0, unit="m", gt=0.0, le=100.0, doc="free width between the walls")
-    end_zone: float = param(2.0, unit="m", gt=0.0, doc="depth of the start/goal zones at each end")
+    end_zone: float = param(3.0, unit="m", gt=0.0, doc="depth of the start/goal zones at each end")
     gap: float = param(0.1, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
 
     def __post_init__(self) -> None:
@@ -367,8 +368,9 @@ class Corridor(Layout):
 
     def _zone_point(self, g: np.random.Generator, end: float) -> np.ndarray:
         half = self.length / 2
-        x = g.uniform(-self.width / 2 + 0.35, self.width / 2 - 0.35)
-        y = end * g.uniform(half - self.end_zone, half - 0.35)
+        margin = ZONE_MARGIN
+        x = g.uniform(-self.width / 2 + margin, self.width / 2 - margin)
+        y = end * g.uniform(half - self.end_zone, half - margin)
         return np.array([x, y])
 
     def place(
@@ -379,10 +381,10 @@ class Corridor(Layout):
         fixed_r: np.ndarray,
         walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Half the crowd starts at each end and heads for the other."""
+        """Half the crowd starts at each end (even humans at the top) and heads for the other."""
 
-        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-            end = 1.0 if g.random() > 0.5 else -1.0
+        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
+            end = 1.0 if i % 2 == 0 else -1.0
             return self._zone_point(g, end), self._zone_point(g, -end)
 
         return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
@@ -435,10 +437,10 @@ class Bottleneck(Layout):
         fixed_r: np.ndarray,
         walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Each human starts on a random side and heads for the other."""
+        """Half the crowd starts on each side (even humans above) and heads for the other."""
 
-        def draw(g: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-            side = 1.0 if g.random() > 0.5 else -1.0
+        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
+            side = 1.0 if i % 2 == 0 else -1.0
             return self._zone_point(g, side), self._zone_point(g, -side)
 
         return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)

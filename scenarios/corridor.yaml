@@ -1,14 +1,14 @@
 # Corridor with a bidirectional flow: 10 ORCA humans in a 3 m wide, 14 m long corridor.
 name: corridor
 description: >-
-  Corridor: two walls 3 m apart and 14 m long; 10 humans driven by ORCA walk from one end to
+  Corridor: two walls 3 m apart and 16 m long; 10 humans driven by ORCA walk from one end to
   the other, both ways, with continuous flow; the robot goes up the corridor from (0, -5) to
   (0, 5) against half of the crowd.
 layout:
   type: corridor
-  length: 14.0          # m
+  length: 16.0          # m
   width: 3.0            # m
-  end_zone: 2.0         # m
+  end_zone: 3.0         # m
 robots:
   - start: [0.0, -5.0]
     goal: [0.0, 5.0]

@@ -144,3 +144,10 @@ def test_obstacle_field_draws_boxes_per_episode_clear_of_the_robot():
 def test_multi_robot_suite_has_three_robots_on_the_planner_under_test():
     spec = resolve_scenario("multi_robot")
     assert spec.n_robots == 3 and all(r.planner is None for r in spec.robots)
+
+
+@pytest.mark.parametrize("name", ["corridor", "bottleneck", "obstacle_field", "square_crossing"])
+def test_layouts_generate_many_episodes(name):
+    spec = resolve_scenario(name)
+    for k in range(60):
+        spec.episode(3, k)
