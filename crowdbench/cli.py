@@ -18,6 +18,12 @@ from typing import Any, NoReturn
 
 from crowdbench.config import ConfigError
 from crowdbench.registry import UnknownPlannerError
+from crowdbench.render_cli import (
+    add_plot_training_parser,
+    add_render_parser,
+    cmd_plot_training,
+    cmd_render,
+)
 
 USER_ERRORS: tuple[type[BaseException], ...] = (
     ConfigError,
@@ -66,6 +72,18 @@ def _parser() -> argparse.ArgumentParser:
         metavar="S",
         help="limit on one planner call in seconds; a call past it is a planner_error (30)",
     )
+    run.add_argument(
+        "--backend",
+        choices=["local", "ray"],
+        default="local",
+        help="where episodes run: a process pool here, or a Ray cluster (local)",
+    )
+    run.add_argument(
+        "--address",
+        metavar="HOST:PORT",
+        help="Ray cluster for --backend ray (default: RAY_ADDRESS, the cluster `ray start` "
+        "runs on this machine, or a new local one)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     lb = sub.add_parser("leaderboard", help="rank planners from results files")
@@ -94,6 +112,9 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("config", help="training config YAML (see training/)")
     tr.add_argument("--out", help="run folder (default: runs/train/<config name>)")
     tr.add_argument("--steps", type=_positive, help="total environment steps (overrides config)")
+
+    add_render_parser(sub)
+    add_plot_training_parser(sub)
     return p
 
 
@@ -135,6 +156,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     if len({p.label for p in planners}) != len(planners):
         raise UsageError(f"crowdbench run: a planner is listed twice: {args.planner}")
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("crowdbench run: --address needs --backend ray")
     path = run_suite(
         scenario,
         planners,
@@ -145,6 +168,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.no_progress,
         planner_timeout=args.planner_timeout if args.planner_timeout > 0 else None,
+        backend=args.backend,
+        address=args.address,
     )
     print(f"results: {path}")
     return 0
@@ -159,8 +184,10 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
     records, manifest = leaderboard.collect(args.results, warn=warn)
     if not records:
         raise UsageError(f"crowdbench leaderboard: no episodes in {', '.join(args.results)}")
+    from crowdbench.charts import leaderboard_charts
+
     boards = leaderboard.build_boards(records, manifest, allow_mixed=args.allow_mixed)
-    paths = leaderboard.write(boards, args.out)
+    paths = leaderboard.write(boards, args.out, extra_html=leaderboard_charts(boards))
     if not args.quiet:
         print(leaderboard.to_markdown(boards))
     print("wrote " + ", ".join(str(p) for p in paths))
@@ -249,6 +276,8 @@ COMMANDS = {
     "planners": _cmd_planners,
     "scenarios": _cmd_scenarios,
     "verify": _cmd_verify,
+    "render": cmd_render,
+    "plot-training": cmd_plot_training,
     "train": _cmd_train,
 }
 

@@ -1,0 +1,129 @@
+"""The ``crowdbench render`` and ``crowdbench plot-training`` commands.
+
+Kept apart from :mod:`crowdbench.render` so that building the command-line parser does not
+import matplotlib: every other command starts faster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+from crowdbench.config import ConfigError
+
+DISC_INTERVAL = 4.0  # s: default time between the instants whose discs a figure draws
+STATIC_SUFFIXES = (".png", ".pdf", ".svg")
+ANIMATION_SUFFIXES = (".gif", ".mp4")
+
+
+def _episode_arg(text: str) -> tuple[int, int]:
+    seed, sep, k = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        value = (int(seed), int(k))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected SEED:K (two integers, e.g. 3:17), got {text!r}"
+        ) from None
+    if min(value) < 0:
+        raise argparse.ArgumentTypeError(f"expected SEED:K >= 0, got {text!r}")
+    return value
+
+
+def add_render_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``crowdbench render`` to an ``add_subparsers()`` object and return its parser."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "render",
+        help="draw an episode from results: a figure (one panel per planner) or an animation",
+        description="Draw episode SEED:K from results files: a PNG/PDF/SVG figure, one panel "
+        "per planner on the same scene, or with --animate a GIF/MP4 animation.",
+    )
+    p.add_argument("results", nargs="+", help="results.jsonl files or folders holding them")
+    p.add_argument(
+        "--episode", required=True, type=_episode_arg, metavar="SEED:K", help="seed and episode"
+    )
+    p.add_argument(
+        "--planner",
+        action="append",
+        metavar="NAME",
+        help="planner label as in the results (repeatable, one panel each; default: all)",
+    )
+    p.add_argument("--suite", help="suite name, when the results hold several")
+    p.add_argument(
+        "--interval",
+        type=float,
+        default=DISC_INTERVAL,
+        metavar="SECONDS",
+        help=f"figure: time between the instants whose discs are drawn (default {DISC_INTERVAL:g})",
+    )
+    p.add_argument("--animate", action="store_true", help="write an animation (.gif or .mp4)")
+    p.add_argument("--fps", type=int, help="animation frames per second (default: 2x real time)")
+    p.add_argument("--dpi", type=float, help="resolution in dots per inch")
+    p.add_argument("--out", required=True, help="FILE.png|.pdf|.svg, or with --animate .gif|.mp4")
+    return p
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Run ``crowdbench render``; user errors raise :class:`ConfigError` or ``ResultsError``."""
+    from crowdbench.render import ANIMATION_DPI, FIGURE_DPI, animate_episode, plot_episode
+
+    out = Path(args.out)
+    suffix = out.suffix.lower()
+    seed, k = args.episode
+    animate = args.animate or suffix in ANIMATION_SUFFIXES
+    if animate and suffix not in ANIMATION_SUFFIXES:
+        raise ConfigError(f"--out {out}: an animation is written as .gif or .mp4")
+    if not animate and args.fps is not None:
+        raise ConfigError("--fps is for animations (--animate)")
+    if not args.interval > 0:
+        raise ConfigError(f"--interval: expected a time > 0 s, got {args.interval}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if animate:
+            path = animate_episode(
+                args.results, seed, k, args.planner, out, suite=args.suite, fps=args.fps,
+                dpi=args.dpi or ANIMATION_DPI,
+            )  # fmt: skip
+        else:
+            path = plot_episode(
+                args.results, seed, k, args.planner, out, suite=args.suite,
+                interval=args.interval, dpi=args.dpi or FIGURE_DPI,
+            ).path  # fmt: skip
+    for w in caught:
+        print(f"crowdbench: warning: {w.message}", file=sys.stderr)
+    print(f"wrote {path}")
+    return 0
+
+
+def add_plot_training_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add ``crowdbench plot-training`` to an ``add_subparsers()`` object; return its parser."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "plot-training",
+        help="plot learning curves of a training run",
+        description="Plot mean return, success and collision rates against environment steps "
+        "from a training run folder's progress.jsonl.",
+    )
+    p.add_argument("logdir", help="training run folder (or its progress.jsonl)")
+    p.add_argument("--out", required=True, help="the figure (FILE.png)")
+    return p
+
+
+def cmd_plot_training(args: argparse.Namespace) -> int:
+    """Run ``crowdbench plot-training``; user errors raise :class:`ConfigError`."""
+    from crowdbench.training.curves import plot_training, read_progress
+
+    logdir = Path(args.logdir)
+    log = logdir / "progress.jsonl" if logdir.is_dir() else logdir
+    if not log.is_file():
+        raise ConfigError(f"{logdir}: no training log (expected {log})")
+    if not read_progress(log):
+        raise ConfigError(f"{log}: no iteration logged yet")
+    out = Path(args.out)
+    if out.suffix.lower() not in STATIC_SUFFIXES:
+        raise ConfigError(f"--out {out}: learning curves are written as .png, .pdf or .svg")
+    print(f"wrote {plot_training(logdir, out)}")
+    return 0
