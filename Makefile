@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install lint leaderboards clean
+.PHONY: demo test install lint leaderboards browser clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -15,10 +15,19 @@ $(BIN)/python:
 $(STAMP): pyproject.toml | $(BIN)/python
 	# torch first and pinned: the CPU build that these machines carry
 	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -e '.[test,ray]'
 	# the RVO2 oracle declares a heavy dependency it never imports: no deps
 	$(BIN)/pip install --quiet --no-deps pyrvo==0.4.3
 	touch $(STAMP)
+
+# the browser test of the leaderboard page needs Chromium, and MP4 animations need ffmpeg;
+# where apt-get is not usable the tests that need them are skipped and say why
+browser:
+	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+			--no-install-recommends chromium chromium-driver ffmpeg >/dev/null; \
+	else echo "no chromium and no root apt-get: the browser test will be skipped"; fi
 
 install: $(STAMP)
 
@@ -42,7 +51,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check crowdbench planners tests bench
 	$(BIN)/mypy
 
-test: $(STAMP) lint
+test: $(STAMP) browser lint
 	# pytest exits 5 when it collected no test: that is a failure of ours, not a pass
 	$(BIN)/python -m pytest -q; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; exit 1; fi; exit $$rc

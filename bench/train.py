@@ -10,9 +10,12 @@ count it
 2. replays the same rollouts without the env: the same ``act`` forwards, storage and GAE, and
    the same updates, on the recorded observations: **the network-only ceiling**;
 3. prints their ratio (the share of wall time the network gets; the targets on 2 cores are
-   >= 0.75, and >= 2,000 env-steps/s for the ``cpu`` size), and where the env's time goes
-   (crowd planners, ``CrowdSim.step``, ``CrowdSim.observations``, tensor building), in
-   microseconds per world-step.
+   >= 0.75, and >= 2,000 env-steps/s for the ``cpu`` size), the same figures per second of
+   this process's CPU time (steadier than wall time on a machine that other jobs share; equal
+   to them on an idle machine with one torch thread), and where the env's wall time goes, in
+   microseconds per world-step: ``step_many`` (the crowd's planners and the worlds' steps),
+   episode restarts (generation and reset), the robots' observations (``observe_many``), the
+   tensors for rsl-rl.
 
 ``--profile`` adds a cProfile of the env alone (top functions by own time).
 """
@@ -20,6 +23,7 @@ count it
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import io
 import pstats
@@ -31,17 +35,26 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from crowdbench.training.train import TrainConfig, make_runner  # noqa: E402
+from crowdbench.training.train import PPOConfig, TrainConfig, make_runner  # noqa: E402
 
 ITERATIONS = {"cpu": 3, "published": 1}
 
 
-def measure(model: str, scenario: str, num_envs: int, iterations: int) -> dict[str, float]:
+def measure(
+    model: str, scenario: str, num_envs: int, iterations: int, threads: int, mini_batches: int = 2
+) -> dict[str, float]:
     """Time PPO with the env and the network-only replay of the same rollouts."""
     cfg = TrainConfig(
-        name="bench", scenario=scenario, model=model, num_envs=num_envs, print_every=0
+        name="bench",
+        scenario=scenario,
+        model=model,
+        num_envs=num_envs,
+        print_every=0,
+        torch_threads=threads,
+        ppo=PPOConfig(num_mini_batches=mini_batches),
     )
-    runner, env = make_runner(cfg, None)
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
+        runner, env = make_runner(cfg, None)
     runner.learn(1)  # warm-up: numba compilation, allocator, first GRU state
     record: list[tuple] = []
     step = env.step
@@ -55,15 +68,15 @@ def measure(model: str, scenario: str, num_envs: int, iterations: int) -> dict[s
     obs0 = env.get_observations()
     for key in env.timing:
         env.timing[key] = 0.0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     runner.learn(iterations)
-    ppo_time = time.perf_counter() - t0
+    ppo_time, ppo_cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = iterations * cfg.ppo.num_steps_per_env * num_envs
     env_time = sum(env.timing.values())
 
     alg = runner.alg
     per_it = cfg.ppo.num_steps_per_env
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     obs = obs0
     for it in range(iterations):
         with torch.inference_mode():
@@ -73,12 +86,15 @@ def measure(model: str, scenario: str, num_envs: int, iterations: int) -> dict[s
                 alg.process_env_step(obs, rewards, dones, extras)
             alg.compute_returns(obs)
         alg.update()
-    net_time = time.perf_counter() - t0
+    net_time, net_cpu = time.perf_counter() - t0, time.process_time() - c0
     world_steps = steps / 1e6
     return {
         "ppo": steps / ppo_time,
         "ceiling": steps / net_time,
         "ratio": net_time / ppo_time,
+        "ppo_cpu": steps / ppo_cpu,
+        "ceiling_cpu": steps / net_cpu,
+        "ratio_cpu": net_cpu / ppo_cpu,
         "env_share": env_time / ppo_time,
         **{f"us_{k}": v / world_steps for k, v in env.timing.items()},
     }
@@ -108,25 +124,30 @@ def main() -> None:
     parser.add_argument("--envs", default="64", help="env counts, comma-separated")
     parser.add_argument("--scenario", default="high_density")
     parser.add_argument("--iterations", type=int, help="timed iterations (default per size)")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (configs: 1)")
+    parser.add_argument("--mini-batches", type=int, default=2, help="PPO mini-batches (SPEC: 2)")
     parser.add_argument("--profile", action="store_true", help="cProfile the env alone")
     args = parser.parse_args()
     print(
-        f"{args.scenario}, torch threads {torch.get_num_threads()}; "
+        f"{args.scenario}, torch threads {args.threads}, {args.mini_batches} mini-batches; "
         "env-steps/s: PPO with the env | network only on recorded observations"
     )
     header = (
         f"{'model':>10} {'envs':>5} {'PPO':>8} {'ceiling':>8} {'ratio':>6} {'env %':>6}"
-        f" | us per world-step: {'crowd':>6} {'step':>6} {'observe':>7} {'tensors':>7}"
+        f" | per CPU-s: {'PPO':>6} {'ceiling':>7} {'ratio':>5}"
+        f" | us per world-step: {'step':>6} {'reset':>6} {'observe':>7} {'tensors':>7}"
     )
     print(header)
     for model in args.models.split(","):
         for n in (int(e) for e in args.envs.split(",")):
             its = args.iterations or ITERATIONS.get(model, 2)
-            r = measure(model, args.scenario, n, its)
+            r = measure(model, args.scenario, n, its, args.threads, args.mini_batches)
             print(
                 f"{model:>10} {n:>5} {r['ppo']:>8.0f} {r['ceiling']:>8.0f} {r['ratio']:>6.2f}"
-                f" {100 * r['env_share']:>5.0f}% | {'':>19}{r['us_planners']:>6.1f}"
-                f" {r['us_sim_step']:>6.1f} {r['us_observe']:>7.1f} {r['us_tensors']:>7.1f}",
+                f" {100 * r['env_share']:>5.0f}% | {'':>11}{r['ppo_cpu']:>6.0f}"
+                f" {r['ceiling_cpu']:>7.0f} {r['ratio_cpu']:>5.2f} |"
+                f" {'':>19}{r['us_step_many']:>6.1f} {r['us_reset']:>6.1f}"
+                f" {r['us_observe']:>7.1f} {r['us_tensors']:>7.1f}",
                 flush=True,
             )
     if args.profile:

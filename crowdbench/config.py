@@ -224,11 +224,16 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
     raise TypeError(f"unsupported parameter type {tp!r} at {key}")
 
 
+def _flat(value: Any) -> list[Any]:
+    """The scalars of a value and of the tuples nested in it."""
+    if isinstance(value, tuple):
+        return [x for v in value for x in _flat(v)]
+    return [value]
+
+
 def _check_bounds(f: dataclasses.Field, value: Any, source: str, key: str) -> None:
     meta = f.metadata
-    numbers = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else []
-    if isinstance(value, tuple):
-        numbers = [v for v in value if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    numbers = [v for v in _flat(value) if isinstance(v, (int, float)) and not isinstance(v, bool)]
     for v in numbers:
         for op, bound, ok in (
             (">=", meta.get("ge"), lambda a, b: a >= b),

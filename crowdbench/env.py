@@ -132,14 +132,22 @@ class CrowdEnv(ParallelEnv):
         return self._observe(self.agents), infos
 
     def _observe(self, names: list[str]) -> dict[str, dict[str, np.ndarray]]:
+        """Each agent's own copy of its rows of the stacked observation."""
         out = {}
         for n in names:
             i = self._index[n]
             shape = self.sim.shapes[i]
-            rows = self.sim.rows_of(
-                self._obs, np.array([i]), shape.max_neighbors, shape.max_obstacles
-            )
-            out[n] = {k: v[0] for k, v in rows.items()}
+            k, m = shape.max_neighbors, shape.max_obstacles
+            out[n] = {
+                key: (
+                    value[i, :k]
+                    if key.startswith("neighbor_")
+                    else value[i, :m]
+                    if key.startswith("obstacle_")
+                    else value[i]
+                ).copy()
+                for key, value in self._obs.items()
+            }
         return out
 
     def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:

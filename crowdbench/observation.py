@@ -25,6 +25,11 @@ nearest first (ties by index), at most ``K``; padding rows are zero. Segments ar
 nearest point lies within the range, nearest first, at most ``M``. Relative values are
 computed in float32 from float32 positions, as RVO2 does. Values are clipped to the space's
 finite bounds so that ``observation_space.contains(obs)`` always holds.
+
+:func:`observe` fills all twelve arrays of a world in one compiled pass (the self-state rows,
+the neighbour and segment searches, the clipping); :func:`observe_batch` does the same for a
+batch of worlds of one layout, world-major, as a batched planner call takes them. Each call
+allocates only its output arrays, which are the caller's to keep.
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ import numpy as np
 from gymnasium import spaces
 
 SELF_KEYS = ("position", "velocity", "goal", "v_max", "heading", "radius")
+Bound = float | np.floating  # a Box bound: a float, or a float32 scalar
 MAX_SPEED_BOUND = 10.0  # m/s: the observation space's velocity bound, far above any v_max
 
 
@@ -58,7 +64,7 @@ class ObservationShape:
         k, m, e = self.max_neighbors, self.max_obstacles, np.float32(self.extent)
         v = np.float32(MAX_SPEED_BOUND)
 
-        def box(lo: float, hi: float, shape: tuple[int, ...]) -> spaces.Box:
+        def box(lo: Bound, hi: Bound, shape: tuple[int, ...]) -> spaces.Box:
             return spaces.Box(np.float32(lo), np.float32(hi), shape=shape, dtype=np.float32)
 
         return spaces.Dict(
@@ -100,7 +106,8 @@ def observe(
     """Build the stacked observations of ``observers`` from raw state arrays.
 
     This is the function the environment uses; it is public so that a planner can be fed
-    from plain arrays (the ORCA oracle test does).
+    from plain arrays (the ORCA oracle test does). Inputs of any float dtype are rounded to
+    float32 inside the compiled pass, as ``astype(np.float32)`` would round them.
 
     Args:
         positions, velocities, goals: ``(A, 2)`` for all ``A`` agents of the world (m, m/s).
@@ -115,145 +122,313 @@ def observe(
         max_obstacles: ``M``.
         extent: half-width of the position bounds used for clipping (m).
     """
+    positions = np.asarray(positions)
     n_agents = positions.shape[0]
     observers = np.asarray(observers, dtype=np.int64)
     n = observers.shape[0]
-    if sees_robots is None:
-        sees_robots = np.ones(n, dtype=np.bool_)
-    if is_robot is None:
-        is_robot = np.zeros(n_agents, dtype=np.bool_)
-    if active is None:
-        active = np.ones(n_agents, dtype=np.bool_)
-    if segments is None:
-        segments = np.zeros((0, 4), dtype=np.float32)
-    pos32 = np.ascontiguousarray(positions, dtype=np.float32)
-    vel32 = np.ascontiguousarray(velocities, dtype=np.float32)
-    rad32 = np.ascontiguousarray(radii, dtype=np.float32)
-    nbr_pos = np.zeros((n, max_neighbors, 2), dtype=np.float32)
-    nbr_vel = np.zeros((n, max_neighbors, 2), dtype=np.float32)
-    nbr_rad = np.zeros((n, max_neighbors), dtype=np.float32)
-    nbr_mask = np.zeros((n, max_neighbors), dtype=np.float32)
-    seg_rel = np.zeros((n, max_obstacles, 4), dtype=np.float32)
-    seg_mask = np.zeros((n, max_obstacles), dtype=np.float32)
-    _fill_neighbors(
-        pos32,
-        vel32,
-        rad32,
-        observers,
-        np.ascontiguousarray(sensing_range, dtype=np.float32),
-        np.ascontiguousarray(sees_robots, dtype=np.bool_),
-        np.ascontiguousarray(is_robot, dtype=np.bool_),
-        np.ascontiguousarray(active, dtype=np.bool_),
-        nbr_pos,
-        nbr_vel,
-        nbr_rad,
-        nbr_mask,
-    )
-    if max_obstacles and segments.shape[0]:
-        _fill_segments(
-            pos32,
-            observers,
-            np.ascontiguousarray(sensing_range, dtype=np.float32),
-            np.ascontiguousarray(segments, dtype=np.float32),
-            seg_rel,
-            seg_mask,
-        )
+    sees_robots = _flags(sees_robots, n, True)
+    is_robot = _flags(is_robot, n_agents, False)
+    active = _flags(active, n_agents, True)
+    segments = _NO_SEGMENTS if segments is None else np.asarray(segments).reshape(-1, 4)
+    out = _empty_outputs(n, max_neighbors, max_obstacles)
     e = np.float32(extent)
-    vb = np.float32(MAX_SPEED_BOUND)
+    _observe_world_kernel(
+        positions,
+        np.asarray(velocities),
+        np.asarray(goals),
+        np.asarray(v_max),
+        np.asarray(headings),
+        np.asarray(radii),
+        observers,
+        np.asarray(sensing_range),
+        sees_robots,
+        is_robot,
+        active,
+        segments,
+        e,
+        2 * e,
+        _V_BOUND,
+        *out.values(),
+    )
+    return out
+
+
+def observe_batch(
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    goals: np.ndarray,
+    v_max: np.ndarray,
+    headings: np.ndarray,
+    radii: np.ndarray,
+    observers: np.ndarray,
+    sensing_range: np.ndarray,
+    max_neighbors: int,
+    *,
+    sees_robots: np.ndarray | None = None,
+    is_robot: np.ndarray | None = None,
+    active: np.ndarray | None = None,
+    segments: np.ndarray | None = None,
+    n_segments: np.ndarray | None = None,
+    max_obstacles: int = 0,
+    extent: float = 1e4,
+) -> dict[str, np.ndarray]:
+    """:func:`observe` for ``B`` worlds of ``A`` agents at once, in one compiled call.
+
+    The result is what concatenating ``observe`` over the worlds gives: ``(B * N, ...)``
+    arrays, world-major (row ``b * N + r`` is observer ``r`` of world ``b``), ready for one
+    batched planner call.
+
+    Args:
+        positions, velocities, goals: ``(B, A, 2)`` (m, m/s).
+        v_max, headings, radii: ``(B, A)`` (m/s, rad, m).
+        observers: ``(N,)`` indices of the agents to observe for, the same in every world.
+        sensing_range: ``(N,)`` or ``(B, N)`` sensing ranges (m).
+        max_neighbors: ``K``.
+        sees_robots: ``(N,)`` or ``(B, N)`` whether each observer perceives robots (default:
+            all do).
+        is_robot: ``(A,)`` or ``(B, A)`` which agents are robots (default: none).
+        active: ``(B, A)`` or ``(A,)`` which agents are in the world (default: all).
+        segments: ``(S, 4)`` walls shared by every world, or ``(B, S, 4)`` per world (m).
+        n_segments: ``(B,)`` how many of the ``S`` rows of each world's segments are walls
+            (default: all; the rest is padding).
+        max_obstacles: ``M``.
+        extent: half-width of the position bounds used for clipping (m).
+    """
+    positions = np.asarray(positions)
+    b, n_agents = positions.shape[:2]
+    observers = np.asarray(observers, dtype=np.int64)
+    n = observers.shape[0]
+
+    def per_world(a: np.ndarray | None, size: int, default: bool) -> np.ndarray:
+        return np.broadcast_to(_flags(a, size, default), (b, size))
+
+    if segments is None:
+        segments = _NO_SEGMENTS
+    segments = np.asarray(segments)
+    segments = np.broadcast_to(segments, (b, *segments.shape[-2:]))
+    if n_segments is None:
+        n_segments = np.full(b, segments.shape[1], dtype=np.int64)
+    out = _empty_outputs(b * n, max_neighbors, max_obstacles)
+    e = np.float32(extent)
+    _observe_batch_kernel(
+        positions,
+        np.asarray(velocities),
+        np.asarray(goals),
+        np.asarray(v_max),
+        np.asarray(headings),
+        np.asarray(radii),
+        observers,
+        np.broadcast_to(np.asarray(sensing_range), (b, n)),
+        per_world(sees_robots, n, True),
+        per_world(is_robot, n_agents, False),
+        per_world(active, n_agents, True),
+        segments,
+        np.asarray(n_segments, dtype=np.int64),
+        e,
+        2 * e,
+        _V_BOUND,
+        *out.values(),
+    )
+    return out
+
+
+_V_BOUND = np.float32(MAX_SPEED_BOUND)
+_NO_SEGMENTS = np.zeros((0, 4), dtype=np.float32)
+_NO_SEGMENTS.flags.writeable = False
+
+
+def _flags(values: np.ndarray | None, size: int, default: bool) -> np.ndarray:
+    if values is None:
+        return np.full(size, default, dtype=np.bool_)
+    return np.asarray(values, dtype=np.bool_)
+
+
+def _empty_outputs(n: int, k: int, m: int) -> dict[str, np.ndarray]:
+    """Zeroed output arrays, in :func:`_fill_world`'s order (it writes all but the padding)."""
+    f = np.float32
+    zeros = np.zeros
     return {
-        "position": np.clip(pos32[observers], -e, e),
-        "velocity": np.clip(vel32[observers], -vb, vb),
-        "goal": np.clip(np.asarray(goals, dtype=np.float32)[observers], -e, e),
-        "v_max": np.asarray(v_max, dtype=np.float32)[observers][:, None],
-        "heading": np.asarray(headings, dtype=np.float32)[observers][:, None],
-        "radius": rad32[observers][:, None],
-        "neighbor_position": np.clip(nbr_pos, -2 * e, 2 * e),
-        "neighbor_velocity": np.clip(nbr_vel, -vb, vb),
-        "neighbor_radius": nbr_rad,
-        "neighbor_mask": nbr_mask,
-        "obstacle_segments": np.clip(seg_rel, -2 * e, 2 * e),
-        "obstacle_mask": seg_mask,
+        "position": zeros((n, 2), f),
+        "velocity": zeros((n, 2), f),
+        "goal": zeros((n, 2), f),
+        "v_max": zeros((n, 1), f),
+        "heading": zeros((n, 1), f),
+        "radius": zeros((n, 1), f),
+        "neighbor_position": zeros((n, k, 2), f),
+        "neighbor_velocity": zeros((n, k, 2), f),
+        "neighbor_radius": zeros((n, k), f),
+        "neighbor_mask": zeros((n, k), f),
+        "obstacle_segments": zeros((n, m, 4), f),
+        "obstacle_mask": zeros((n, m), f),
     }
 
 
+@nb.njit(cache=True, inline="always")
+def _clip(x, lo, hi):  # pragma: no cover - compiled
+    # np.clip's float rule: NaN stays NaN, then max with lo, then min with hi
+    if x != x:
+        return x
+    x = x if x > lo else lo
+    return x if x < hi else hi
+
+
 @nb.njit(cache=True)
-def _fill_neighbors(
-    pos, vel, rad, observers, rng, sees_robots, is_robot, active, out_pos, out_vel, out_rad, out_mask
+def _fill_world(
+    pos, vel, goal, v_max, heading, rad, observers, rng, sees_robots, is_robot, active,
+    segs, n_seg, e, e2, vb, row0, pos32, dist_sq, order, seg32, seg_dist, seg_order,
+    o_pos, o_vel, o_goal, o_vmax, o_head, o_rad, o_npos, o_nvel, o_nrad, o_nmask, o_seg, o_smask,
 ):  # pragma: no cover - compiled
+    """Write rows ``row0 .. row0 + N`` of the (zeroed) outputs for one world's observers.
+
+    Every value is rounded to float32 first, and every difference is taken in float32, as
+    the observation's contract (and RVO2) has it. Neighbours and segments are the first
+    ``K`` / ``M`` of a stable sort by squared distance (ties by index).
+    """
     n_agents = pos.shape[0]
-    k_max = out_pos.shape[1]
-    dist_sq = np.empty(n_agents, dtype=np.float32)
-    order = np.empty(n_agents, dtype=np.int64)
+    k_max = o_npos.shape[1]
+    m_max = o_seg.shape[1]
+    f32 = np.float32
+    zero = f32(0.0)
+    one = f32(1.0)
+    for j in range(n_agents):
+        pos32[j, 0] = f32(pos[j, 0])
+        pos32[j, 1] = f32(pos[j, 1])
+    n_s = n_seg if m_max > 0 else 0  # no rows to fill: skip the walls, as no candidate fits
+    for s in range(n_s):
+        for c in range(4):
+            seg32[s, c] = f32(segs[s, c])
     for r in range(observers.shape[0]):
         i = observers[r]
-        range_sq = rng[r] * rng[r]
-        count = 0
-        for j in range(n_agents):
+        if i < 0 or i >= n_agents:
+            raise IndexError("observer index out of range")
+        row = row0 + r
+        px = pos32[i, 0]
+        py = pos32[i, 1]
+        o_pos[row, 0] = _clip(px, -e, e)
+        o_pos[row, 1] = _clip(py, -e, e)
+        o_vel[row, 0] = _clip(f32(vel[i, 0]), -vb, vb)
+        o_vel[row, 1] = _clip(f32(vel[i, 1]), -vb, vb)
+        o_goal[row, 0] = _clip(f32(goal[i, 0]), -e, e)
+        o_goal[row, 1] = _clip(f32(goal[i, 1]), -e, e)
+        o_vmax[row, 0] = f32(v_max[i])
+        o_head[row, 0] = f32(heading[i])
+        o_rad[row, 0] = f32(rad[i])
+
+        # neighbours strictly within range, nearest first
+        rr = f32(rng[r])
+        range_sq = rr * rr
+        kept = 0
+        for j in range(n_agents if k_max > 0 else 0):
             if j == i or not active[j] or (is_robot[j] and not sees_robots[r]):
                 continue
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
+            dx = pos32[j, 0] - px
+            dy = pos32[j, 1] - py
             d = dx * dx + dy * dy
             if d < range_sq:
-                # insertion sort keeps the list ordered by distance, then index
-                m = count
+                # keep the K nearest sorted; equal distances stay in index order, so these
+                # are the first K rows of a stable sort of every candidate
+                if kept == k_max:
+                    if d >= dist_sq[k_max - 1]:
+                        continue
+                    m = k_max - 1  # the farthest kept one drops out
+                else:
+                    m = kept
+                    kept += 1
                 while m > 0 and dist_sq[m - 1] > d:
                     dist_sq[m] = dist_sq[m - 1]
                     order[m] = order[m - 1]
                     m -= 1
                 dist_sq[m] = d
                 order[m] = j
-                count += 1
-        for m in range(min(count, k_max)):
+        for m in range(kept):
             j = order[m]
-            out_pos[r, m, 0] = pos[j, 0] - pos[i, 0]
-            out_pos[r, m, 1] = pos[j, 1] - pos[i, 1]
-            out_vel[r, m, 0] = vel[j, 0]
-            out_vel[r, m, 1] = vel[j, 1]
-            out_rad[r, m] = rad[j]
-            out_mask[r, m] = 1.0
+            o_npos[row, m, 0] = _clip(pos32[j, 0] - px, -e2, e2)
+            o_npos[row, m, 1] = _clip(pos32[j, 1] - py, -e2, e2)
+            o_nvel[row, m, 0] = _clip(f32(vel[j, 0]), -vb, vb)
+            o_nvel[row, m, 1] = _clip(f32(vel[j, 1]), -vb, vb)
+            o_nrad[row, m] = f32(rad[j])
+            o_nmask[row, m] = one
 
-
-@nb.njit(cache=True)
-def _fill_segments(pos, observers, rng, segs, out, out_mask):  # pragma: no cover - compiled
-    n_seg = segs.shape[0]
-    m_max = out.shape[1]
-    dist_sq = np.empty(n_seg, dtype=np.float32)
-    order = np.empty(n_seg, dtype=np.int64)
-    for r in range(observers.shape[0]):
-        i = observers[r]
-        px = pos[i, 0]
-        py = pos[i, 1]
-        range_sq = rng[r] * rng[r]
-        count = 0
-        for s in range(n_seg):
-            ax = segs[s, 0] - px
-            ay = segs[s, 1] - py
-            bx = segs[s, 2] - px
-            by = segs[s, 3] - py
+        # segments whose nearest point is strictly within range, nearest first
+        kept = 0
+        for s in range(n_s):
+            ax = seg32[s, 0] - px
+            ay = seg32[s, 1] - py
+            bx = seg32[s, 2] - px
+            by = seg32[s, 3] - py
             ex = bx - ax
             ey = by - ay
             len_sq = ex * ex + ey * ey
-            t = np.float32(0.0)
+            t = zero
             if len_sq > 0:
                 t = -(ax * ex + ay * ey) / len_sq
-                t = min(max(t, np.float32(0.0)), np.float32(1.0))
+                t = min(max(t, zero), one)
             cx = ax + t * ex
             cy = ay + t * ey
             d = cx * cx + cy * cy
             if d < range_sq:
-                m = count
-                while m > 0 and dist_sq[m - 1] > d:
-                    dist_sq[m] = dist_sq[m - 1]
-                    order[m] = order[m - 1]
+                if kept == m_max:
+                    if d >= seg_dist[m_max - 1]:
+                        continue
+                    m = m_max - 1
+                else:
+                    m = kept
+                    kept += 1
+                while m > 0 and seg_dist[m - 1] > d:
+                    seg_dist[m] = seg_dist[m - 1]
+                    seg_order[m] = seg_order[m - 1]
                     m -= 1
-                dist_sq[m] = d
-                order[m] = s
-                count += 1
-        for m in range(min(count, m_max)):
-            s = order[m]
-            out[r, m, 0] = segs[s, 0] - px
-            out[r, m, 1] = segs[s, 1] - py
-            out[r, m, 2] = segs[s, 2] - px
-            out[r, m, 3] = segs[s, 3] - py
-            out_mask[r, m] = 1.0
+                seg_dist[m] = d
+                seg_order[m] = s
+        for m in range(kept):
+            s = seg_order[m]
+            o_seg[row, m, 0] = _clip(seg32[s, 0] - px, -e2, e2)
+            o_seg[row, m, 1] = _clip(seg32[s, 1] - py, -e2, e2)
+            o_seg[row, m, 2] = _clip(seg32[s, 2] - px, -e2, e2)
+            o_seg[row, m, 3] = _clip(seg32[s, 3] - py, -e2, e2)
+            o_smask[row, m] = one
+
+
+@nb.njit(cache=True)
+def _observe_world_kernel(
+    pos, vel, goal, v_max, heading, rad, observers, rng, sees_robots, is_robot, active, segs,
+    e, e2, vb, *out,
+):  # pragma: no cover - compiled
+    n_agents = pos.shape[0]
+    n_seg = segs.shape[0]
+    _fill_world(
+        pos, vel, goal, v_max, heading, rad, observers, rng, sees_robots, is_robot, active,
+        segs, n_seg, e, e2, vb, 0,
+        np.empty((n_agents, 2), np.float32),
+        np.empty(out[6].shape[1], np.float32),
+        np.empty(out[6].shape[1], np.int64),
+        np.empty((n_seg, 4), np.float32),
+        np.empty(out[10].shape[1], np.float32),
+        np.empty(out[10].shape[1], np.int64),
+        *out,
+    )
+
+
+@nb.njit(cache=True)
+def _observe_batch_kernel(
+    pos, vel, goal, v_max, heading, rad, observers, rng, sees_robots, is_robot, active, segs,
+    n_seg, e, e2, vb, *out,
+):  # pragma: no cover - compiled
+    n_agents = pos.shape[1]
+    s_max = segs.shape[1]
+    n = observers.shape[0]
+    pos32 = np.empty((n_agents, 2), np.float32)
+    dist_sq = np.empty(out[6].shape[1], np.float32)
+    order = np.empty(out[6].shape[1], np.int64)
+    seg32 = np.empty((s_max, 4), np.float32)
+    seg_dist = np.empty(out[10].shape[1], np.float32)
+    seg_order = np.empty(out[10].shape[1], np.int64)
+    for b in range(pos.shape[0]):
+        ns = n_seg[b]
+        if ns < 0 or ns > s_max:
+            raise IndexError("n_segments out of range")
+        _fill_world(
+            pos[b], vel[b], goal[b], v_max[b], heading[b], rad[b], observers, rng[b],
+            sees_robots[b], is_robot[b], active[b], segs[b], ns, e, e2, vb, b * n,
+            pos32, dist_sq, order, seg32, seg_dist, seg_order, *out,
+        )

@@ -6,6 +6,7 @@ never disagree about what a step is worth.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from crowdbench.scenario import RewardSpec
@@ -46,6 +47,10 @@ def reward_terms(
 ) -> dict[str, np.ndarray]:
     """Each term of the reward of ``R`` robots for one step, and their sum ``total``.
 
+    Every array may also carry leading batch dimensions (``(B, R)`` for ``B`` worlds, with
+    ``last4`` ``(B, R, 4, 2)``): the terms are computed robot by robot either way. Values
+    are computed in float64.
+
     Args:
         spec: reward parameters.
         d_min: smallest surface distance to a human during the step ``(R,)`` (m).
@@ -54,22 +59,28 @@ def reward_terms(
         dist_prev, dist_now: distance to the goal before and after the step ``(R,)`` (m).
         last4: the robot's last four positions ``(R, 4, 2)``, or ``None`` before it has four.
     """
-    # collision -0.25; else goal +1; else discomfort -0.1 + d/2 for 0 <= d < 0.2 (SPEC 5)
-    event = np.where(collided, spec.collision, np.where(reached, spec.goal, 0.0))
-    uncomfortable = (~collided) & (~reached) & (d_min >= 0) & (d_min < spec.discomfort_distance)
-    discomfort = np.where(
-        uncomfortable, spec.discomfort_offset + spec.discomfort_slope * d_min, 0.0
-    )
-    # potential-based progress c (dist_{t-1} - dist_t)
-    progress = spec.progress * (dist_prev - dist_now)
-    curvature = np.zeros_like(progress)
+    d_min = np.ascontiguousarray(d_min, dtype=float)
+    curvature = np.zeros(d_min.shape)
     if spec.w_smooth > 0 and last4 is not None:
         # p = 1 - exp(-|dk|); r_curv = lam_c p if p > tau_c; R = R_base - w_smooth r_curv
-        p = 1.0 - np.exp(-curvature_change(last4))
+        p = 1.0 - np.exp(-curvature_change(np.reshape(last4, (-1, 4, 2))).reshape(d_min.shape))
         curvature = -spec.w_smooth * np.where(
             p > spec.curvature_threshold, spec.curvature_scale * p, 0.0
         )
-    total = event + discomfort + progress + curvature
+    event, discomfort, progress, total = _base_terms(
+        np.ascontiguousarray(collided, dtype=np.bool_),
+        np.ascontiguousarray(reached, dtype=np.bool_),
+        d_min,
+        np.ascontiguousarray(dist_prev, dtype=float),
+        np.ascontiguousarray(dist_now, dtype=float),
+        np.ascontiguousarray(curvature),
+        float(spec.collision),
+        float(spec.goal),
+        float(spec.discomfort_distance),
+        float(spec.discomfort_offset),
+        float(spec.discomfort_slope),
+        float(spec.progress),
+    )
     return {
         "event": event,
         "discomfort": discomfort,
@@ -77,3 +88,43 @@ def reward_terms(
         "curvature": curvature,
         "total": total,
     }
+
+
+@nb.njit(cache=True)
+def _base_terms(
+    collided, reached, d_min, dist_prev, dist_now, curvature,
+    r_collision, r_goal, d_discomfort, offset, slope, c_progress,
+):  # pragma: no cover - compiled
+    """The event, discomfort and progress terms of each robot, and the total (SPEC 5).
+
+    Arrays of any one shape, C-contiguous; the results have that shape.
+    """
+    n = d_min.size
+    event = np.empty(d_min.shape)
+    discomfort = np.empty(d_min.shape)
+    progress = np.empty(d_min.shape)
+    total = np.empty(d_min.shape)
+    _flat_terms(
+        collided.reshape(n), reached.reshape(n), d_min.reshape(n), dist_prev.reshape(n),
+        dist_now.reshape(n), curvature.reshape(n), r_collision, r_goal, d_discomfort, offset,
+        slope, c_progress, event.reshape(n), discomfort.reshape(n), progress.reshape(n),
+        total.reshape(n),
+    )
+    return event, discomfort, progress, total
+
+
+@nb.njit(cache=True)
+def _flat_terms(
+    collided, reached, d_min, dist_prev, dist_now, curvature,
+    r_collision, r_goal, d_discomfort, offset, slope, c_progress,
+    event, discomfort, progress, total,
+):  # pragma: no cover - compiled
+    for r in range(d_min.shape[0]):
+        # collision -0.25; else goal +1; else discomfort -0.1 + d/2 for 0 <= d < 0.2
+        event[r] = r_collision if collided[r] else (r_goal if reached[r] else 0.0)
+        d = d_min[r]
+        calm = collided[r] or reached[r] or not (d >= 0 and d < d_discomfort)
+        discomfort[r] = 0.0 if calm else offset + slope * d
+        # potential-based progress c (dist_{t-1} - dist_t)
+        progress[r] = c_progress * (dist_prev[r] - dist_now[r])
+        total[r] = event[r] + discomfort[r] + progress[r] + curvature[r]

@@ -352,7 +352,8 @@ def run_suite(
         planner_timeout: limit on one planner call (s); a call past it is a planner error.
         backend: ``"local"`` (a process pool here) or ``"ray"`` (tasks on a Ray cluster, whose
             CPUs replace ``workers``; see :mod:`crowdbench.ray_backend`).
-        address: the Ray cluster (``HOST:PORT``); None: ``RAY_ADDRESS`` or a local instance.
+        address: the Ray cluster (``HOST:PORT``); None: Ray's default (``RAY_ADDRESS``, the
+            cluster ``ray start`` runs on this machine, or a new local instance).
 
     Returns the results file.
     """

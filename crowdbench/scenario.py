@@ -27,6 +27,7 @@ from crowdbench.config import ConfigError, build, param, to_dict
 
 ScenarioError = ConfigError
 MAX_AGENTS = 1000  # a suite with more agents than this is refused as a likely typo
+MAX_COORD = 1000.0  # m: coordinates beyond this are refused (float32 observations stay exact)
 ZONE_MARGIN = 0.5  # m: start zones keep a 0.3 m human clear of walls and ends, with a gap
 
 
@@ -70,8 +71,12 @@ class PlannerSweep:
 class RobotSpec:
     """One robot: start, goal, body and sensing (SPEC sections 1-2)."""
 
-    start: tuple[float, float] = param((0.0, -4.0), unit="m", doc="start position")
-    goal: tuple[float, float] = param((0.0, 4.0), unit="m", doc="goal position")
+    start: tuple[float, float] = param(
+        (0.0, -4.0), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="start position"
+    )
+    goal: tuple[float, float] = param(
+        (0.0, 4.0), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="goal position"
+    )
     radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
     v_max: float = param(1.0, unit="m/s", gt=0.0, le=5.0, doc="speed limit")
     sensing_range: float = param(5.0, unit="m", ge=0.0, le=100.0, doc="humans beyond are masked")
@@ -153,7 +158,10 @@ class RewardSpec:
     discomfort_offset: float = param(-0.1, doc="penalty at d = 0")
     discomfort_slope: float = param(0.5, unit="1/m", doc="penalty slope: offset + slope * d")
     progress: float = param(
-        1.0, unit="1/m", doc="(choice) potential-based progress c (dist_{t-1} - dist_t)"
+        0.1,
+        unit="1/m",
+        doc="(choice) c of the progress term c (dist_{t-1} - dist_t): 0.8 over the 8 m run, "
+        "less than the goal's +1, so that reaching the goal safely outweighs rushing at it",
     )
     w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
     curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")
@@ -525,7 +533,7 @@ class Scenario:
     description: str = param("", doc="one paragraph for the README and the leaderboard")
     robots: tuple[RobotSpec, ...] = param((RobotSpec(),), doc="the robots (one by default)")
     obstacles: tuple[tuple[float, float, float, float], ...] = param(
-        (), unit="m", doc="extra wall segments [x1, y1, x2, y2]"
+        (), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="extra wall segments [x1, y1, x2, y2]"
     )
     robot_visible: bool = param(False, doc="humans perceive robots (SPEC: invisible by default)")
     world: WorldSpec = param(factory=WorldSpec, doc="stepping of the world")
@@ -572,9 +580,10 @@ class Scenario:
     def digest(self) -> str:
         """A hash of the scene's definition: results of different definitions never mix.
 
-        The list of ``planners`` to test is not part of the scene, and not of the hash.
+        The list of ``planners`` to test and the learning robot's ``reward`` are not part of
+        the scene, and not of the hash: neither changes what a planner meets.
         """
-        scene = {k: v for k, v in self.to_dict().items() if k != "planners"}
+        scene = {k: v for k, v in self.to_dict().items() if k not in ("planners", "reward")}
         blob = json.dumps(scene, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -685,10 +694,39 @@ def _check(spec: Scenario, source: str) -> None:
                 raise ConfigError(f"{source}: robots[{i}].start: overlaps robots[{j}].start")
     if spec.world.dt * 1e-3 > spec.world.time_limit:
         raise ConfigError(f"{source}: world.time_limit: shorter than one step")
+    _check_planners(spec, source)
     try:
         spec.episode(spec.protocol.first_seed, 0)
     except ConfigError as exc:
         raise ConfigError(f"{source}: humans: {exc}") from None
+
+
+def _check_planners(spec: Scenario, source: str) -> None:
+    """Every planner a suite names exists and its parameters are valid (none is built)."""
+    from crowdbench.registry import UnknownPlannerError, resolve
+
+    refs: list[tuple[str, str, dict[str, Any]]] = []
+    for i, group in enumerate(spec.humans):
+        assert isinstance(group.planner, PlannerRef)
+        refs.append((f"humans[{i}].planner", group.planner.name, group.planner.params))
+    for i, robot in enumerate(spec.robots):
+        if isinstance(robot.planner, PlannerRef):
+            refs.append((f"robots[{i}].planner", robot.planner.name, robot.planner.params))
+    for i, entry in enumerate(spec.planners):
+        if isinstance(entry, PlannerSweep):
+            try:
+                settings = entry.settings()
+            except ValueError as exc:
+                raise ConfigError(f"{source}: planners[{i}].{exc}") from None
+            refs += [(f"planners[{i}]", entry.name, combo) for combo in settings]
+        elif "=" not in entry:  # "name:key=value" strings are checked when the run parses them
+            refs.append((f"planners[{i}]", entry, {}))
+    for key, name, params in refs:
+        try:
+            cls = resolve(name)
+        except UnknownPlannerError as exc:
+            raise ConfigError(f"{source}: {key}: {exc}") from None
+        build(cls.Params, params, source, f"{key}.params")
 
 
 def load(path: str | Path) -> Scenario:

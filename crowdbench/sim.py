@@ -10,6 +10,10 @@ A step:
    planners of the agents the sim drives itself, one batched call per planner;
 3. :meth:`CrowdSim.step` clips each velocity to ``v_max``, steps the world, detects events over
    the whole step, computes rewards and applies the crowd's continuous flow.
+
+:func:`step_many` does the same for a batch of sims of one scenario (the training VecEnv's
+worlds) with one planner call per group for the whole batch, and gives every world the
+velocities that stepping it alone would; :func:`observe_many` stacks their observations.
 """
 
 from __future__ import annotations
@@ -17,14 +21,15 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
+import numba as nb
 import numpy as np
 
-from crowdbench.observation import ObservationShape, observe
+from crowdbench.observation import ObservationShape, observe, observe_batch
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 from crowdbench.reward import reward_terms
 from crowdbench.scenario import Episode, PlannerRef, Scenario
-from crowdbench.world import World, swept_distances
+from crowdbench.world import World, swept_distances_batch
 
 DEFAULT_HUMAN_RANGE = 5.0  # m: a human's sensing range when neither group nor planner says
 DEFAULT_MAX_NEIGHBORS = 10
@@ -79,6 +84,9 @@ class StepResult:
     was_active: np.ndarray
 
 
+_LAYOUTS: dict[tuple, tuple] = {}  # one instance of each batch layout (CrowdSim._batch_layout)
+
+
 def planner_key(ref: PlannerRef) -> str:
     """A stable key for a planner name and parameters."""
     params = ",".join(f"{k}={v!r}" for k, v in sorted(ref.params.items()))
@@ -123,6 +131,30 @@ class CrowdSim:
             self.sensing_range[g.rows] = g.sensing_range
             for r in g.rows:
                 self.shapes[r] = ObservationShape(g.max_neighbors, g.max_obstacles, self.extent)
+        self._all_rows = np.arange(self.n_agents)
+        self._robot_rows = np.arange(self.n_robots)
+        # a group's rows as a slice when they are consecutive (robots first, then each crowd
+        # group in order: always, in practice), so that its observation is a view, not a copy
+        self._selectors = [_selector(g.rows) for g in self.groups]
+        self._wall_half = scenario.world.wall_thickness / 2
+        self._switch_period = max(1, int(round(scenario.flow.switch_period / self.dt)))  # steps
+        # what sims must share to be stepped as one batch (see step_many), interned so that
+        # the batch check is an identity test
+        layout = (
+            self.n_agents,
+            tuple(self.controlled.tolist()),
+            tuple(
+                (g.key, tuple(g.rows.tolist()), tuple(g.sensing_range.tolist()))
+                + (g.max_neighbors, g.max_obstacles)
+                for g in self.groups
+            ),
+            tuple(self.sees_robots.tolist()),
+            self.extent,
+            scenario.world,
+            scenario.reward,
+            scenario.flow,
+        )
+        self._batch_layout = _LAYOUTS.setdefault(layout, layout)
         self.episode: Episode | None = None
 
     def _make_groups(self) -> list[Group]:
@@ -228,7 +260,7 @@ class CrowdSim:
             self.v_max,
             self.headings,
             self.radii,
-            np.arange(self.n_agents),
+            self._all_rows,
             self.sensing_range,
             self.k_max,
             sees_robots=self.sees_robots,
@@ -253,98 +285,48 @@ class CrowdSim:
         return out
 
     def group_observation(self, obs: Observation, group: Group) -> Observation:
-        """The stacked observation a group's planner receives."""
+        """The stacked observation a group's planner receives.
+
+        For a group of consecutive rows (every group the scenario builds) the arrays are
+        views of ``obs``: a planner must not write into its observation.
+        """
+        for g, sel in zip(self.groups, self._selectors, strict=True):
+            if g is group and isinstance(sel, slice):
+                return _sliced(obs, sel, group.max_neighbors, group.max_obstacles)
         return self.rows_of(obs, group.rows, group.max_neighbors, group.max_obstacles)
 
     def planned(self, obs: Observation) -> np.ndarray:
         """Desired velocities ``(A, 2)`` of the agents the sim drives (zeros elsewhere)."""
         vel = np.zeros((self.n_agents, 2))
-        for g in self.groups:
+        for g, sel in zip(self.groups, self._selectors, strict=True):
             if g.planner is None:
                 continue
-            vel[g.rows] = call_planner(g.planner, self.group_observation(obs, g), g.key)
+            if isinstance(sel, slice):
+                group_obs = _sliced(obs, sel, g.max_neighbors, g.max_obstacles)
+            else:
+                group_obs = self.rows_of(obs, g.rows, g.max_neighbors, g.max_obstacles)
+            vel[sel] = call_planner(g.planner, group_obs, g.key)
         return vel
 
     def step(self, desired: np.ndarray) -> StepResult:
         """Advance one control step with desired velocities ``(A, 2)`` (m/s)."""
-        if not np.all(np.isfinite(desired)):
-            raise ValueError("desired velocities must be finite")
-        speed = np.linalg.norm(desired, axis=1)
-        scale = np.minimum(1.0, self.v_max / np.maximum(speed, 1e-12))
-        vel = desired * scale[:, None]
-        was_active = ~self.robot_done
-        traj = self.world.step(vel)
-        self.t_step += 1
-        robots = np.arange(self.n_robots)
-        d_human, d_wall, d_robot, d_goal = swept_distances(
-            traj,
-            self.radii,
-            robots,
-            self.is_robot,
-            self.world.active,
-            self.world.segments,
-            self.scenario.world.wall_thickness / 2,
-            self.goals,
-        )
-        col_h = was_active & (d_human < 0)
-        col_w = was_active & (d_wall < 0)
-        col_r = was_active & (d_robot < 0)
-        collision = col_h | col_w | col_r
-        success = was_active & ~collision & (d_goal <= self.radii[: self.n_robots])
-        pos = self.world.positions
-        self.robot_history.append(pos[: self.n_robots].copy())
-        dist_now = np.linalg.norm(self.goals[: self.n_robots] - pos[: self.n_robots], axis=1)
-        last4 = np.stack(self.robot_history[-4:], axis=1) if len(self.robot_history) >= 4 else None
-        terms = reward_terms(
-            self.scenario.reward, d_human, collision, success, self.dist_goal, dist_now, last4
-        )
-        rewards = np.where(was_active, terms["total"], 0.0)
-        self.dist_goal = dist_now
-        terminated = collision | success
-        for r in np.flatnonzero(terminated):
-            self.robot_done[r] = True
-            self.robot_time[r] = self.time
-            self.robot_outcome[r] = "collision" if collision[r] else "success"
-            self.world.deactivate(int(r))
-        truncated = self.t_step >= self.max_steps
-        if truncated:
-            for r in np.flatnonzero(~self.robot_done):
-                self.robot_done[r] = True
-                self.robot_time[r] = self.time
-                self.robot_outcome[r] = "timeout"
-        moving = np.linalg.norm(self.world.velocities, axis=1) > 1e-6
-        v = self.world.velocities
-        self.headings = np.where(moving, np.arctan2(v[:, 1], v[:, 0]), self.headings)
-        self._flow()
-        return StepResult(
-            rewards=rewards,
-            reward_terms=terms,
-            d_human=d_human,
-            d_wall=d_wall,
-            d_robot=d_robot,
-            collision=collision,
-            collision_human=col_h,
-            collision_wall=col_w,
-            collision_robot=col_r,
-            success=success,
-            terminated=terminated,
-            truncated=truncated,
-            was_active=was_active,
-        )
+        return _step_sims([self], np.asarray(desired)[None])[0]
 
-    def _flow(self) -> None:
-        """Continuous flow (SPEC 2): new goals on arrival, and random switches every period."""
+    def _flow(self, arrived: np.ndarray, n_arrived: int) -> None:
+        """Continuous flow (SPEC 2): new goals on arrival, and random switches every period.
+
+        ``arrived``: ``(H,)`` which humans are within their radius of their goal now.
+        """
         flow = self.scenario.flow
         if not flow.enabled:
             return
-        h = slice(self.n_robots, self.n_agents)
-        pos = self.world.positions[h]
-        arrived = np.linalg.norm(self.goals[h] - pos, axis=1) <= self.radii[h]
-        period = max(1, int(round(flow.switch_period / self.dt)))
-        if self.t_step % period == 0:
+        if self.t_step % self._switch_period == 0:
             # one draw per human at every switch time, whatever the state: the stream of draws
             # never depends on what the robot did
-            arrived |= self.flow_rng.random(self.n_agents - self.n_robots) < flow.switch_prob
+            arrived = arrived | (self.flow_rng.random(len(arrived)) < flow.switch_prob)
+        elif not n_arrived:
+            return
+        pos = self.world.positions[self.n_robots :]
         layout = self.scenario.layout
         for j in np.flatnonzero(arrived):
             self.goals[self.n_robots + j] = layout.new_goal(self.flow_rng, pos[j])
@@ -367,6 +349,298 @@ def call_planner(planner: Planner, obs: Observation, key: str) -> np.ndarray:
     if not np.all(np.isfinite(out)):
         raise PlannerError(f"planner {key} returned non-finite velocities")
     return out
+
+
+def observe_many(
+    sims: Sequence[CrowdSim],
+    rows: np.ndarray | None = None,
+    max_neighbors: int | None = None,
+    max_obstacles: int | None = None,
+) -> Observation:
+    """The observations of agents ``rows`` of every sim, stacked world-major in one call.
+
+    Row ``b * len(rows) + r`` is agent ``rows[r]`` of ``sims[b]``: the concatenation of
+    ``sim.rows_of(sim.observations(), rows, K, M)`` over the sims, bit for bit. ``K`` and
+    ``M`` default to the sims' ``k_max`` / ``m_max``; the sims must share a layout (same
+    scenario structure, see :func:`step_many`).
+    """
+    ref = _check_batch(sims)
+    rows = ref._all_rows if rows is None else np.asarray(rows, dtype=np.int64)
+    k = ref.k_max if max_neighbors is None else max_neighbors
+    m = ref.m_max if max_obstacles is None else max_obstacles
+    return _observe_rows(sims, _BatchState(sims), rows, ref.sensing_range[rows], k, m)
+
+
+def planned_many(sims: Sequence[CrowdSim]) -> np.ndarray:
+    """Desired velocities ``(B, A, 2)`` of every sim, one planner call per group for all.
+
+    Equal, bit for bit, to stacking ``sim.planned(sim.observations())``: each group's
+    observations are built for the whole batch at once (:func:`observe_batch`) and go to the
+    planner of ``sims[0]``'s group, which therefore drives that group in every world. That is
+    exact for stateless planners (ORCA, SFM); a stateful one must be given the batch's rows
+    (``planner.reset(B * len(group.rows), dt)``) by the caller.
+    """
+    ref = _check_batch(sims)
+    state = _BatchState(sims)
+    desired = np.zeros((len(sims), ref.n_agents, 2))
+    for g in ref.groups:
+        if g.planner is None:
+            continue
+        obs = _observe_rows(
+            sims, state, g.rows, g.sensing_range, g.max_neighbors, g.max_obstacles
+        )
+        out = call_planner(g.planner, obs, g.key)
+        desired[:, g.rows] = out.reshape(len(sims), len(g.rows), 2)
+    return desired
+
+
+def step_many(sims: Sequence[CrowdSim], actions: np.ndarray | None = None) -> list[StepResult]:
+    """Step every sim of a batch once: :func:`planned_many`, then one batched step.
+
+    Each world ends where ``sim.step(desired)`` with its own ``planned`` velocities (and
+    ``actions`` for its controlled agents) would take it, bit for bit, and gets the
+    :class:`StepResult` that call would return.
+
+    Args:
+        sims: sims of one scenario structure (same agents, groups, sensing and controlled
+            agents); a ``ValueError`` says when they differ.
+        actions: ``(B, C, 2)`` desired velocities (m/s) of the ``C`` controlled agents of each
+            sim, in ``sim.controlled`` order; ``None`` leaves them at zero.
+    """
+    desired = planned_many(sims)
+    if actions is not None:
+        controlled = sims[0].controlled
+        actions = np.asarray(actions, dtype=float)
+        if actions.shape != (len(sims), len(controlled), 2):
+            raise ValueError(
+                f"actions must be (B, C, 2) = ({len(sims)}, {len(controlled)}, 2), "
+                f"got {actions.shape}"
+            )
+        desired[:, controlled] = actions
+    return _step_sims(sims, desired)
+
+
+def _step_sims(sims: Sequence[CrowdSim], desired: np.ndarray) -> list[StepResult]:
+    """Step sim ``b`` with desired velocities ``desired[b]`` ``(A, 2)`` (m/s), for every ``b``.
+
+    This is :meth:`CrowdSim.step` (a batch of one) and :func:`step_many`. pymunk and each
+    episode's bookkeeping run world by world; the rest runs once for the whole batch, in
+    compiled kernels that treat each world alone, so that a world's step is the same, bit for
+    bit, whether it is stepped alone or in a batch.
+    """
+    ref = sims[0]
+    n_b, n_r = len(sims), ref.n_robots
+    if desired.shape != (n_b, ref.n_agents, 2):
+        raise ValueError(
+            f"desired velocities must be ({ref.n_agents}, 2) per world, got {desired.shape[1:]}"
+        )
+    tiny: float | np.float32 = _TINY32
+    if desired.dtype != np.float32:
+        desired = desired.astype(float, copy=False)  # as np.linalg.norm computes it
+        tiny = 1e-12
+    vel = np.empty(desired.shape)
+    # v = v_des min(1, v_max / max(|v_des|, 1e-12)), |v_des| in the dtype it was given
+    if not _clip_speed(desired, _stack([sim.v_max for sim in sims]), tiny, vel):
+        raise ValueError("desired velocities must be finite")
+    was_active = ~_stack([sim.robot_done for sim in sims])
+    trajs = []
+    for b, sim in enumerate(sims):
+        trajs.append(sim.world.step(vel[b]))
+        sim.t_step += 1
+    traj = _stack(trajs)  # (B, substeps + 1, A, 2)
+    positions = traj[:, -1]  # each world's positions now
+    radii = _stack([sim.radii for sim in sims])
+    goals = _stack([sim.goals for sim in sims])
+    segments, n_segments = _stack_segments(sims)
+    d_human, d_wall, d_robot, d_goal = swept_distances_batch(
+        traj,
+        radii,
+        ref._robot_rows,
+        ref.is_robot,
+        _stack([sim.world.active for sim in sims]),
+        segments,
+        n_segments,
+        ref._wall_half,
+        goals,
+    )
+    flags, dist_now, n_done = _robot_events(
+        was_active, d_human, d_wall, d_robot, d_goal, radii, goals, positions
+    )
+    col_h, col_w, col_r, collision, success, terminated = flags
+    for sim, pos in zip(sims, positions, strict=True):
+        sim.robot_history.append(pos[:n_r].copy())
+    terms = _batch_reward_terms(
+        sims, d_human, collision, success, _stack([sim.dist_goal for sim in sims]), dist_now
+    )
+    rewards = np.where(was_active, terms["total"], 0.0)
+    v = _stack([sim.world.velocities for sim in sims])
+    # the heading follows the velocity while |v| > 1e-6 m/s
+    headings = _headings(v, np.arctan2(v[..., 1], v[..., 0]), _stack([s.headings for s in sims]))
+    arrived, n_arrived = _arrived(goals, positions, radii, n_r)
+    # each world's rows of the batch arrays (views), then its bookkeeping
+    per_world = zip(
+        rewards,
+        d_human,
+        d_wall,
+        d_robot,
+        collision,
+        col_h,
+        col_w,
+        col_r,
+        success,
+        terminated,
+        was_active,
+        dist_now,
+        headings,
+        arrived,
+        n_done.tolist(),
+        n_arrived.tolist(),
+        strict=True,
+    )
+    term_rows = zip(*terms.values(), strict=True)
+    results = []
+    for sim, row, t in zip(sims, per_world, term_rows, strict=True):
+        rew, d_h, d_w, d_r, col, c_h, c_w, c_r, succ, term, live, dist, heading, arr, *counts = row
+        done, n_arr = counts
+        sim.dist_goal = dist
+        for r in np.flatnonzero(term) if done else ():
+            sim.robot_done[r] = True
+            sim.robot_time[r] = sim.time
+            sim.robot_outcome[r] = "collision" if col[r] else "success"
+            sim.world.deactivate(int(r))
+        truncated = sim.t_step >= sim.max_steps
+        if truncated:
+            for r in np.flatnonzero(~sim.robot_done):
+                sim.robot_done[r] = True
+                sim.robot_time[r] = sim.time
+                sim.robot_outcome[r] = "timeout"
+        sim.headings = heading
+        sim._flow(arr, n_arr)
+        results.append(
+            StepResult(
+                rewards=rew,
+                reward_terms=dict(zip(terms, t, strict=True)),
+                d_human=d_h,
+                d_wall=d_w,
+                d_robot=d_r,
+                collision=col,
+                collision_human=c_h,
+                collision_wall=c_w,
+                collision_robot=c_r,
+                success=succ,
+                terminated=term,
+                truncated=truncated,
+                was_active=live,
+            )
+        )
+    return results
+
+
+def _batch_reward_terms(
+    sims: Sequence[CrowdSim],
+    d_human: np.ndarray,
+    collision: np.ndarray,
+    success: np.ndarray,
+    dist_prev: np.ndarray,
+    dist_now: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """:func:`reward_terms` of every robot of the batch ``(B, R)`` in one call where it can.
+
+    The curvature term needs each robot's last four positions: worlds that have them and
+    worlds that do not yet (an episode's first steps) go in two calls.
+    """
+    spec = sims[0].scenario.reward
+    n_b, n_r = d_human.shape
+    ready = [spec.w_smooth > 0 and len(sim.robot_history) >= 4 for sim in sims]
+    if all(ready) or not any(ready):
+        last4 = None  # only the curvature term reads the last four positions
+        if ready[0]:
+            last4 = np.stack([np.stack(s.robot_history[-4:], axis=1) for s in sims])
+        return reward_terms(spec, d_human, collision, success, dist_prev, dist_now, last4)
+    terms: dict[str, np.ndarray] = {}
+    for part in (np.flatnonzero(ready), np.flatnonzero(np.logical_not(ready))):
+        rows = [sims[int(b)] for b in part]
+        got = _batch_reward_terms(
+            rows, d_human[part], collision[part], success[part], dist_prev[part], dist_now[part]
+        )
+        for k, v in got.items():
+            terms.setdefault(k, np.empty((n_b, n_r)))[part] = v
+    return terms
+
+
+def _stack(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """``np.stack(arrays)``; a view for a batch of one."""
+    return arrays[0][None] if len(arrays) == 1 else np.stack(arrays)
+
+
+def _stack_segments(sims: Sequence[CrowdSim]) -> tuple[np.ndarray, np.ndarray]:
+    """Every world's walls ``(B, S, 4)``, padded to the most walls, and each one's count."""
+    worlds = [sim.world for sim in sims]
+    counts = [w.segments.shape[0] for w in worlds]
+    if min(counts) == max(counts):
+        return _stack([w.segments for w in worlds]), np.array(counts, dtype=np.int64)
+    segments = np.zeros((len(worlds), max(counts), 4))
+    for b, w in enumerate(worlds):
+        segments[b, : counts[b]] = w.segments
+    return segments, np.array(counts, dtype=np.int64)
+
+
+class _BatchState:
+    """The stacked state arrays of a batch of sims, as :func:`observe_batch` takes them."""
+
+    def __init__(self, sims: Sequence[CrowdSim]) -> None:
+        worlds = [sim.world for sim in sims]
+        self.positions = _stack([w.positions for w in worlds])
+        self.velocities = _stack([w.velocities for w in worlds])
+        self.goals = _stack([sim.goals for sim in sims])
+        self.v_max = _stack([sim.v_max for sim in sims])
+        self.headings = _stack([sim.headings for sim in sims])
+        self.radii = _stack([sim.radii for sim in sims])
+        self.active = _stack([w.active for w in worlds])
+        self.segments, self.n_segments = _stack_segments(sims)
+
+
+def _observe_rows(
+    sims: Sequence[CrowdSim],
+    state: _BatchState,
+    rows: np.ndarray,
+    sensing_range: np.ndarray,
+    k: int,
+    m: int,
+) -> Observation:
+    ref = sims[0]
+    return observe_batch(
+        state.positions,
+        state.velocities,
+        state.goals,
+        state.v_max,
+        state.headings,
+        state.radii,
+        rows,
+        sensing_range,
+        k,
+        sees_robots=ref.sees_robots[rows],
+        is_robot=ref.is_robot,
+        active=state.active,
+        segments=state.segments,
+        n_segments=state.n_segments,
+        max_obstacles=m,
+        extent=ref.extent,
+    )
+
+
+def _check_batch(sims: Sequence[CrowdSim]) -> CrowdSim:
+    """``sims[0]``, once every sim is known to share its layout."""
+    if not sims:
+        raise ValueError("a batch needs at least one sim")
+    ref = sims[0]
+    for b, sim in enumerate(sims):
+        if sim._batch_layout is not ref._batch_layout:
+            raise ValueError(
+                f"sims[{b}] does not share sims[0]'s agents, groups, sensing and controlled "
+                "agents: only sims of one scenario structure can be stepped as a batch"
+            )
+    return ref
 
 
 def _sensing(wants: Sensing, asked: tuple, robot: bool) -> tuple[float, int, int]:
@@ -397,3 +671,115 @@ def _first(*values: float | int | None) -> float | int:
     raise ValueError("no value")
 
 
+def _selector(rows: np.ndarray) -> slice | np.ndarray:
+    """``rows`` as a slice when they are consecutive, else the index array itself."""
+    if len(rows) and np.array_equal(rows, np.arange(rows[0], rows[0] + len(rows))):
+        return slice(int(rows[0]), int(rows[0]) + len(rows))
+    return rows
+
+
+def _sliced(obs: Observation, rows: slice, k: int, m: int) -> Observation:
+    """:meth:`CrowdSim.rows_of` for consecutive rows, as views."""
+    out = {}
+    for key, value in obs.items():
+        if key.startswith("neighbor_"):
+            out[key] = value[rows, :k]
+        elif key.startswith("obstacle_"):
+            out[key] = value[rows, :m]
+        else:
+            out[key] = value[rows]
+    return out
+
+
+_TINY32 = np.float32(1e-12)  # np.maximum(speed, 1e-12) of a float32 speed, in float32
+
+
+@nb.njit(cache=True)
+def _clip_speed(desired, v_max, tiny, out):  # pragma: no cover - compiled
+    """Write ``desired`` ``(B, A, 2)`` clipped to ``v_max`` into ``out``.
+
+    Returns ``False`` (writing nothing) if a value is not finite. The arithmetic is
+    ``np.linalg.norm`` / ``np.maximum`` / ``np.minimum``'s, in their order and dtypes, so the
+    result is the one the vectorised expression gives.
+    """
+    n_b, n_a = desired.shape[:2]
+    for b in range(n_b):
+        for i in range(n_a):
+            if not (np.isfinite(desired[b, i, 0]) and np.isfinite(desired[b, i, 1])):
+                return False
+    for b in range(n_b):
+        for i in range(n_a):
+            dx = desired[b, i, 0]
+            dy = desired[b, i, 1]
+            speed = np.sqrt(dx * dx + dy * dy)
+            floor = speed if speed > tiny else tiny
+            q = v_max[b, i] / floor
+            scale = q if q < 1.0 else 1.0
+            out[b, i, 0] = dx * scale
+            out[b, i, 1] = dy * scale
+    return True
+
+
+@nb.njit(cache=True)
+def _robot_events(
+    was_active, d_human, d_wall, d_robot, d_goal, radii, goals, positions
+):  # pragma: no cover - compiled
+    """The events of each robot's step ``(B, R)``, from its swept distances (m).
+
+    Returns ``flags`` ``(6, B, R)``: collision with a human, a wall, a robot, any collision,
+    success, terminated; the distance from each robot's centre to its goal now ``(B, R)``
+    (m); and how many robots terminated in each world ``(B,)``.
+    """
+    n_b, n_r = was_active.shape
+    flags = np.zeros((6, n_b, n_r), np.bool_)
+    dist_now = np.empty((n_b, n_r))
+    n_done = np.zeros(n_b, np.int64)
+    for b in range(n_b):
+        for r in range(n_r):
+            live = was_active[b, r]
+            col_h = live and d_human[b, r] < 0
+            col_w = live and d_wall[b, r] < 0
+            col_r = live and d_robot[b, r] < 0
+            collision = col_h or col_w or col_r
+            # reached: centre within the robot radius of the goal at some time of the step
+            success = live and not collision and d_goal[b, r] <= radii[b, r]
+            flags[0, b, r] = col_h
+            flags[1, b, r] = col_w
+            flags[2, b, r] = col_r
+            flags[3, b, r] = collision
+            flags[4, b, r] = success
+            flags[5, b, r] = collision or success
+            n_done[b] += collision or success
+            dx = goals[b, r, 0] - positions[b, r, 0]
+            dy = goals[b, r, 1] - positions[b, r, 1]
+            dist_now[b, r] = np.sqrt(dx * dx + dy * dy)
+    return flags, dist_now, n_done
+
+
+@nb.njit(cache=True)
+def _headings(v, angle, headings):  # pragma: no cover - compiled
+    """``angle`` ``(B, A)`` where the speed exceeds 1e-6 m/s, else the previous heading (rad)."""
+    out = np.empty(headings.shape)
+    for b in range(v.shape[0]):
+        for i in range(v.shape[1]):
+            moving = np.sqrt(v[b, i, 0] * v[b, i, 0] + v[b, i, 1] * v[b, i, 1]) > 1e-6
+            out[b, i] = angle[b, i] if moving else headings[b, i]
+    return out
+
+
+@nb.njit(cache=True)
+def _arrived(goals, positions, radii, first):  # pragma: no cover - compiled
+    """Which agents ``first ..`` of each world are within their radius of their goal.
+
+    Returns ``(B, A - first)`` flags and their count in each world ``(B,)``.
+    """
+    n_b, n_a = radii.shape
+    out = np.empty((n_b, n_a - first), np.bool_)
+    count = np.zeros(n_b, np.int64)
+    for b in range(n_b):
+        for i in range(first, n_a):
+            dx = goals[b, i, 0] - positions[b, i, 0]
+            dy = goals[b, i, 1] - positions[b, i, 1]
+            out[b, i - first] = np.sqrt(dx * dx + dy * dy) <= radii[b, i]
+            count[b] += out[b, i - first]
+    return out, count

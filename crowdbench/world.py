@@ -38,6 +38,7 @@ import numba as nb
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from pymunk._chipmunk import ffi, lib
 from pymunk.batch import BodyFields
 
 from crowdbench.scenario import WorldSpec
@@ -64,12 +65,12 @@ class World:
         self.masses = np.where(is_robot, spec.robot_mass, spec.human_mass).astype(float)
         self.segments = np.zeros((0, 4))
         self._build_space(np.zeros((n_agents, 2)), np.full(n_agents, 0.3), self.segments)
-        self._write_buf = pb.Buffer()
-        self._read_buf = pb.Buffer()
-        layout = pb.get_body_layout(BodyFields.POSITION | BodyFields.VELOCITY)
-        p0, v0 = layout[BodyFields.POSITION][0], layout[BodyFields.VELOCITY][0]
-        self._pos_cols = np.array([p0, p0 + 1])
-        self._vel_cols = np.array([v0, v0 + 1])
+        self._id_buf = pb.Buffer()
+        read = pb.get_body_layout(_READ)
+        self._read_cols = np.array([read[BodyFields.POSITION][0], read[BodyFields.VELOCITY][0]])
+        first = pb.get_body_layout(_FIRST_WRITE)
+        self._first_cols = np.array([first[BodyFields.VELOCITY][0], first[BodyFields.FORCE][0]])
+        self._force_col = pb.get_body_layout(BodyFields.FORCE)[BodyFields.FORCE][0]
         self._map_native_order()
         self.active = np.ones(n_agents, dtype=bool)
         self.positions = np.zeros((n_agents, 2))
@@ -115,16 +116,21 @@ class World:
 
     def _map_native_order(self) -> None:
         """Map pymunk.batch's body order (which includes the static body) onto agent indices."""
-        self._read_buf.clear()
-        pb.get_space_bodies(self.space, BodyFields.BODY_ID, self._read_buf)
-        native_ids = np.frombuffer(self._read_buf.int_buf(), dtype=np.uintp)
+        self._id_buf.clear()
+        pb.get_space_bodies(self.space, BodyFields.BODY_ID, self._id_buf)
+        native_ids = np.frombuffer(self._id_buf.int_buf(), dtype=np.uintp)
         index_of = {b.id: i for i, b in enumerate(self.bodies)}
         self._slot = np.full(self.n_agents, -1, dtype=np.int64)  # agent -> native slot
         for slot, body_id in enumerate(native_ids.tolist()):
             if body_id in index_of:
                 self._slot[index_of[body_id]] = slot
         assert (self._slot >= 0).all(), "a body is missing from the pymunk space"
-        self._native_buf = np.zeros((len(native_ids), 2))
+        # the records the world writes and reads, in native order: velocity and force before
+        # the first substep, force before the others, positions and velocities after each
+        n_native = len(native_ids)
+        self._write_first = _BulkBodies(self.space, _FIRST_WRITE, n_native, write=True)
+        self._write_force = _BulkBodies(self.space, BodyFields.FORCE, n_native, write=True)
+        self._read = _BulkBodies(self.space, _READ, n_native, write=False)
 
     def deactivate(self, index: int) -> None:
         """Take agent ``index`` out of the world: it stops and nothing collides with it."""
@@ -137,38 +143,138 @@ class World:
         Inactive agents are held still. Returns the positions before and after every substep,
         ``(substeps + 1, A, 2)``; :attr:`positions` and :attr:`velocities` are updated.
         """
-        vel = np.where(self.active[:, None], desired, 0.0)
         n = self.spec.substeps
         traj = np.empty((n + 1, self.n_agents, 2))
-        traj[0] = self.positions
-        current = self.velocities
-        # a body whose last velocity is what it was told to do touches nothing: it takes its new
-        # velocity at once; one that contacts held back keeps its solved velocity for now
-        free = np.all(np.abs(current - self._last_desired) <= 1e-9, axis=1)
-        self._write(BodyFields.VELOCITY, np.where(free[:, None], vel, current))
-        for s in range(n):
-            # F = m (v_des - v) / h: velocity integration reaches v_des before the solver runs
-            start = np.where(free[:, None], vel, current) if s == 0 else current
-            self._write(BodyFields.FORCE, self.masses[:, None] * (vel - start) / self.substep)
-            self.space.step(self.substep)
-            traj[s + 1], current = self._read_state()
+        vel = np.empty((self.n_agents, 2))
+        current = np.empty((self.n_agents, 2))
+        _begin_step(
+            np.asarray(desired, dtype=float),
+            self.active,
+            self.positions,
+            self.velocities,
+            self._last_desired,
+            self.masses,
+            self.substep,
+            self._slot,
+            self._first_cols,
+            self._write_first.records,
+            traj[0],
+            vel,
+        )
+        self._write_first()
+        step, read, write_force, h = self.space.step, self._read, self._write_force, self.substep
+        records, slot, cols, masses = read.records, self._slot, self._read_cols, self.masses
+        force_col, force_records = self._force_col, write_force.records
+        for s in range(1, n + 1):
+            if s > 1:
+                write_force()
+            step(h)
+            read()
+            _end_substep(
+                records, slot, cols, vel, masses, h, s, force_col, force_records, traj, current
+            )
         self.positions = traj[-1].copy()
         self.velocities = current
         self._last_desired = vel
         return traj
 
-    def _write(self, field: BodyFields, values: np.ndarray) -> None:
-        self._native_buf[self._slot] = values
-        self._write_buf.set_float_buf(self._native_buf.ravel())
-        pb.set_space_bodies(self.space, field, self._write_buf)
 
-    def _read_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Positions and velocities ``(A, 2)`` in one bulk read."""
-        self._read_buf.clear()
-        pb.get_space_bodies(self.space, BodyFields.POSITION | BodyFields.VELOCITY, self._read_buf)
-        data = np.frombuffer(self._read_buf.float_buf(), dtype=np.float64).reshape(-1, 4)
-        rows = data[self._slot]
-        return rows[:, self._pos_cols], rows[:, self._vel_cols]
+_READ = BodyFields.POSITION | BodyFields.VELOCITY
+_FIRST_WRITE = BodyFields.VELOCITY | BodyFields.FORCE
+_GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+_SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+
+
+class _BulkBodies:
+    """One prepared ``pymunk.batch`` transfer of ``fields`` of every body of a space.
+
+    ``pymunk.batch.set_space_bodies`` / ``get_space_bodies`` build their cffi arguments on
+    every call, and a read hands back a fresh buffer to wrap; the world makes a dozen such
+    transfers per step, so it prepares each once: the same C iteration (``cpSpaceEachBody``
+    with pymunk's batched iterators, as pymunk 7.4's ``batch.py`` calls it) over
+    :attr:`records`, a ``(bodies, stride)`` float64 array in native body order that is the
+    buffer's own storage. It has room to spare, so a read never makes pymunk reallocate it
+    (``tests/test_world.py`` checks both directions against ``pymunk.batch``).
+    """
+
+    def __init__(self, space: pymunk.Space, fields: BodyFields, n_bodies: int, write: bool) -> None:
+        stride = pb.get_body_layout(fields).float_stride
+        self._size = n_bodies * stride
+        # pymunk grows an array when a push comes within 2 slots of its end: never, here
+        self._storage = np.zeros(self._size + 4)
+        self.records = self._storage[: self._size].reshape(n_bodies, stride)
+        self._buffer = pb.Buffer()
+        self._buffer.set_float_buf(self._storage)
+        self._array = self._buffer._float_arr
+        self._data = ffi.new("pmBatchedData *")
+        self._data.fields = fields.value
+        self._data.floatArray = self._array
+        self._data.intArray = self._buffer._int_arr
+        self._space = space._space
+        self._iterator = _SET if write else _GET
+        self._write = write
+
+    def __call__(self) -> None:
+        """Write :attr:`records` into the bodies, or read the bodies into it."""
+        self._array.num = 0  # a write pops records from the first, a read pushes from there
+        lib.cpSpaceEachBody(self._space, self._iterator, self._data)
+        if not self._write and self._array.num != self._size:
+            raise RuntimeError("pymunk returned an unexpected number of body records")
+
+
+@nb.njit(cache=True)
+def _begin_step(
+    desired, active, positions, current, last_desired, masses, h, slot, cols, native, traj0, vel
+):  # pragma: no cover - compiled
+    """Fill ``vel`` (the held velocities), ``traj0`` and the first substep's native records.
+
+    A body whose velocity is still the one it was told (it touched nothing) takes ``vel`` at
+    once; one that contacts held back keeps its solved velocity for now. Either way the force
+    ``F = m (v_des - v) / h`` makes velocity integration reach ``v_des`` before the solver runs.
+    """
+    v_col = cols[0]
+    f_col = cols[1]
+    for i in range(desired.shape[0]):
+        vx = desired[i, 0] if active[i] else 0.0
+        vy = desired[i, 1] if active[i] else 0.0
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        cx = current[i, 0]
+        cy = current[i, 1]
+        if abs(cx - last_desired[i, 0]) <= 1e-9 and abs(cy - last_desired[i, 1]) <= 1e-9:
+            cx = vx
+            cy = vy
+        k = slot[i]
+        native[k, v_col] = cx
+        native[k, v_col + 1] = cy
+        native[k, f_col] = masses[i] * (vx - cx) / h
+        native[k, f_col + 1] = masses[i] * (vy - cy) / h
+        traj0[i, 0] = positions[i, 0]
+        traj0[i, 1] = positions[i, 1]
+
+
+@nb.njit(cache=True)
+def _end_substep(
+    records, slot, cols, vel, masses, h, s, f_col, force_records, traj, current
+):  # pragma: no cover - compiled
+    """Read substep ``s``'s positions (into ``traj[s]``) and velocities from pymunk's records.
+
+    Before the last substep, also write the next one's force ``F = m (v_des - v) / h``.
+    """
+    p_col = cols[0]
+    v_col = cols[1]
+    next_force = s + 1 < traj.shape[0]
+    for i in range(vel.shape[0]):
+        k = slot[i]
+        traj[s, i, 0] = records[k, p_col]
+        traj[s, i, 1] = records[k, p_col + 1]
+        vx = records[k, v_col]
+        vy = records[k, v_col + 1]
+        current[i, 0] = vx
+        current[i, 1] = vy
+        if next_force:
+            force_records[k, f_col] = masses[i] * (vel[i, 0] - vx) / h
+            force_records[k, f_col + 1] = masses[i] * (vel[i, 1] - vy) / h
 
 
 def swept_distances(
@@ -198,6 +304,47 @@ def swept_distances(
         np.ascontiguousarray(is_robot, dtype=np.bool_),
         np.ascontiguousarray(active, dtype=np.bool_),
         np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4),
+        float(wall_half_thickness),
+        np.ascontiguousarray(goals, dtype=np.float64),
+    )
+
+
+def swept_distances_batch(
+    traj: np.ndarray,
+    radii: np.ndarray,
+    robots: np.ndarray,
+    is_robot: np.ndarray,
+    active: np.ndarray,
+    segments: np.ndarray,
+    n_segments: np.ndarray,
+    wall_half_thickness: float,
+    goals: np.ndarray,
+) -> np.ndarray:
+    """:func:`swept_distances` of ``B`` worlds of one layout at once, in one compiled call.
+
+    Args:
+        traj: ``(B, substeps + 1, A, 2)`` substep positions of each world (m).
+        radii: ``(B, A)`` (m).
+        robots: ``(R,)`` the robots' indices, the same in every world.
+        is_robot: ``(A,)`` which agents are robots.
+        active: ``(B, A)`` which agents are in each world.
+        segments: ``(B, S, 4)`` walls (m); world ``b`` has ``n_segments[b]`` of them.
+        n_segments: ``(B,)``.
+        wall_half_thickness: half the walls' thickness (m).
+        goals: ``(B, A, 2)`` (m).
+
+    Returns:
+        ``(4, B, R)``: the human, wall, robot and goal distances of :func:`swept_distances`
+        (m), world by world, bit for bit.
+    """
+    return _swept_batch(
+        np.ascontiguousarray(traj, dtype=np.float64),
+        np.ascontiguousarray(radii, dtype=np.float64),
+        np.ascontiguousarray(robots, dtype=np.int64),
+        np.ascontiguousarray(is_robot, dtype=np.bool_),
+        np.ascontiguousarray(active, dtype=np.bool_),
+        np.ascontiguousarray(segments, dtype=np.float64),
+        np.ascontiguousarray(n_segments, dtype=np.int64),
         float(wall_half_thickness),
         np.ascontiguousarray(goals, dtype=np.float64),
     )
@@ -234,14 +381,42 @@ def _segment_segment(p0x, p0y, p1x, p1y, ax, ay, bx, by):  # pragma: no cover - 
 
 @nb.njit(cache=True)
 def _swept(traj, radii, robots, is_robot, active, segs, half, goals):  # pragma: no cover
+    n_r = robots.shape[0]
+    out = np.full((4, n_r), np.inf)
+    _swept_world(traj, radii, robots, is_robot, active, segs, segs.shape[0], half, goals, out)
+    return out[0], out[1], out[2], out[3]
+
+
+@nb.njit(cache=True)
+def _swept_batch(
+    traj, radii, robots, is_robot, active, segs, n_seg, half, goals
+):  # pragma: no cover - compiled
+    out = np.full((4, traj.shape[0], robots.shape[0]), np.inf)
+    for b in range(traj.shape[0]):
+        if n_seg[b] < 0 or n_seg[b] > segs.shape[1]:
+            raise ValueError("n_segments must lie between 0 and the number of segment rows")
+        _swept_world(
+            traj[b], radii[b], robots, is_robot, active[b], segs[b], n_seg[b], half, goals[b],
+            out[:, b],
+        )
+    return out
+
+
+@nb.njit(cache=True)
+def _swept_world(
+    traj, radii, robots, is_robot, active, segs, n_seg, half, goals, out
+):  # pragma: no cover - compiled
+    """One world's swept distances, written into ``out`` ``(4, R)`` (filled with +inf).
+
+    The rows are the human, wall, robot and goal distances of :func:`swept_distances` (m).
+    """
     n_sub = traj.shape[0] - 1
     n_agents = traj.shape[1]
-    n_r = robots.shape[0]
-    d_human = np.full(n_r, np.inf)
-    d_wall = np.full(n_r, np.inf)
-    d_robot = np.full(n_r, np.inf)
-    d_goal = np.full(n_r, np.inf)
-    for r in range(n_r):
+    d_human = out[0]
+    d_wall = out[1]
+    d_robot = out[2]
+    d_goal = out[3]
+    for r in range(robots.shape[0]):
         i = robots[r]
         for j in range(n_agents):
             if j == i or not active[j]:
@@ -265,7 +440,7 @@ def _swept(traj, radii, robots, is_robot, active, segs, half, goals):  # pragma:
                 d_robot[r] = min(d_robot[r], surface)
             else:
                 d_human[r] = min(d_human[r], surface)
-        for k in range(segs.shape[0]):
+        for k in range(n_seg):
             for s in range(n_sub):
                 d = _segment_segment(
                     traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1],
@@ -279,4 +454,3 @@ def _swept(traj, radii, robots, is_robot, active, segs, half, goals):  # pragma:
                 gx, gy, traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1]
             )
             d_goal[r] = min(d_goal[r], d)
-    return d_human, d_wall, d_robot, d_goal

@@ -282,7 +282,9 @@ def test_cli_plot_training(tmp_path):
     assert render_cli.cmd_plot_training(_cli("plot-training", str(run), "--out", str(out))) == 0
     assert Image.open(out).size[0] > 500
     with pytest.raises(ConfigError, match="no training log"):
-        render_cli.cmd_plot_training(_cli("plot-training", str(tmp_path / "none"), "--out", "x.png"))
+        render_cli.cmd_plot_training(
+            _cli("plot-training", str(tmp_path / "none"), "--out", "x.png")
+        )
 
 
 SPEC = resolve_scenario("low_density")
@@ -413,7 +415,7 @@ def test_leaderboard_page_in_headless_chromium(tmp_path):
         widths = browser.js("return Array.from(document.images).map(i => i.naturalWidth)")
         assert len(widths) == 2 and all(w > 300 for w in widths)  # the charts decoded
         external = "[src^='http'], link[href^='http'], script[src]"
-        assert browser.js(f"return document.querySelectorAll(\"{external}\").length") == 0
+        assert browser.js(f'return document.querySelectorAll("{external}").length') == 0
         shot = tmp_path / "leaderboard.png"
         shot.write_bytes(base64.b64decode(browser.cmd("GET", "/screenshot")))
         with Image.open(shot) as im:

@@ -97,3 +97,53 @@ def test_deactivated_agent_stops_and_is_passed_through():
         world.step(np.array([[1.0, 0.0], [-1.0, 0.0]]))
     np.testing.assert_array_equal(world.positions[0], [0.0, 0.0])
     assert world.positions[1, 0] < -0.5  # the human walked through the inactive robot
+
+
+def test_bulk_transfers_match_pymunk_batch():
+    import pymunk.batch as pb
+    from pymunk.batch import BodyFields
+
+    from crowdbench.world import _BulkBodies
+
+    world = World(WorldSpec(), 3, np.array([True, False, False]))
+    world.reset(np.array([[0.0, 0.0], [1.0, 0.5], [-2.0, 1.0]]), np.full(3, 0.3), np.zeros((0, 4)))
+    world.step(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 0.5]]))
+    fields = BodyFields.POSITION | BodyFields.VELOCITY
+    want = pb.Buffer()
+    pb.get_space_bodies(world.space, fields, want)
+    n_native = world._read.records.shape[0]  # every body pymunk.batch visits
+    read = _BulkBodies(world.space, fields, n_native, write=False)
+    read()
+    read()  # a second read refills the same storage
+    np.testing.assert_array_equal(read.records.ravel(), np.frombuffer(want.float_buf()))
+    write = _BulkBodies(world.space, BodyFields.VELOCITY, read.records.shape[0], write=True)
+    write.records[:] = np.arange(write.records.size).reshape(write.records.shape)
+    write()
+    got = pb.Buffer()
+    pb.get_space_bodies(world.space, BodyFields.VELOCITY, got)
+    np.testing.assert_array_equal(np.frombuffer(got.float_buf()), write.records.ravel())
+
+
+def test_swept_distances_batch_is_swept_distances_world_by_world():
+    from crowdbench.world import swept_distances_batch
+
+    rng = np.random.default_rng(0)
+    n_b, n_agents, n_sub = 4, 6, 5
+    traj = np.cumsum(rng.normal(0.0, 0.3, (n_b, n_sub + 1, n_agents, 2)), axis=1)
+    radii = rng.uniform(0.2, 0.4, (n_b, n_agents))
+    is_robot = np.array([True, True, False, False, False, False])
+    active = rng.random((n_b, n_agents)) < 0.8
+    segments = rng.uniform(-2.0, 2.0, (n_b, 3, 4))
+    counts = np.array([0, 1, 3, 2])
+    goals = rng.uniform(-2.0, 2.0, (n_b, n_agents, 2))
+    robots = np.array([0, 1])
+    got = swept_distances_batch(
+        traj, radii, robots, is_robot, active, segments, counts, 0.05, goals
+    )
+    assert got.shape == (4, n_b, 2)
+    for b in range(n_b):
+        want = swept_distances(
+            traj[b], radii[b], robots, is_robot, active[b], segments[b, : counts[b]], 0.05,
+            goals[b],
+        )  # fmt: skip
+        np.testing.assert_array_equal(got[:, b], np.stack(want))

@@ -1,0 +1,89 @@
+"""Learning curves of a training run, from its ``progress.jsonl`` (one JSON line per iteration)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+SMOOTH_EPISODES = 500  # curves are means over about this many training episodes
+
+
+def read_progress(logdir: str | Path) -> list[dict[str, Any]]:
+    """The rows of ``logdir/progress.jsonl`` (a torn last line is skipped)."""
+    path = Path(logdir)
+    if path.is_dir():
+        path = path / "progress.jsonl"
+    rows = []
+    for line in path.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except ValueError:
+            continue
+    return rows
+
+
+def smoothed(rows: list[dict[str, Any]], key: str, window: int = SMOOTH_EPISODES) -> np.ndarray:
+    """Episode-weighted running mean of ``key`` over the last ``window`` episodes, per row."""
+    values = np.array([r[key] if r.get(key) is not None else 0.0 for r in rows], dtype=float)
+    weights = np.array([r.get("episodes", 0) if r.get(key) is not None else 0 for r in rows], float)
+    out = np.full(len(rows), np.nan)
+    num = den = 0.0
+    start = 0
+    for i in range(len(rows)):
+        num += values[i] * weights[i]
+        den += weights[i]
+        while den - weights[start] >= window and start < i:
+            num -= values[start] * weights[start]
+            den -= weights[start]
+            start += 1
+        if den > 0:
+            out[i] = num / den
+    return out
+
+
+def plot_training(logdir: str | Path, out_png: str | Path) -> Path:
+    """Plot mean return, success rate and collision rate against environment steps.
+
+    Args:
+        logdir: a run folder (or its ``progress.jsonl``).
+        out_png: the figure to write.
+
+    Each curve is the mean over the last ~:data:`SMOOTH_EPISODES` finished training episodes
+    (stochastic policy), against the environment steps collected so far.
+    """
+    rows = read_progress(logdir)
+    out_png = Path(out_png)
+    steps = np.array([r["env_steps"] for r in rows], dtype=float)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    panels = [
+        ("return", "mean episode return"),
+        ("success_rate", "success rate"),
+        ("collision_rate", "collision rate"),
+    ]
+    for ax, (key, title) in zip(axes, panels, strict=True):
+        if rows:
+            ax.plot(steps, smoothed(rows, key), lw=1.5)
+        ax.set_title(title)
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+        if key.endswith("rate"):
+            ax.set_ylim(-0.02, 1.02)
+    folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
+    name = folder.name
+    if (folder / "config.yaml").exists():  # a run folder: its config names the run
+        name = yaml.safe_load((folder / "config.yaml").read_text()).get("name", name)
+    fig.suptitle(f"{name}: training curves (means over ~{SMOOTH_EPISODES} episodes)")
+    fig.tight_layout()
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return out_png

@@ -1,0 +1,402 @@
+"""``train(config, out)``: PPO training of an IntentionGRU policy from a YAML config.
+
+A config (``training/*.yaml``) names the scenario, the model size, reward overrides, the PPO
+hyperparameters (SPEC section 6's by default) and the budget; every key is declared in
+:class:`TrainConfig` / :class:`PPOConfig`, and an unknown key is an error naming the file.
+
+A run folder ``OUT`` holds:
+
+* ``config.yaml``: the config the run started with;
+* ``checkpoints/last.pt``: the training state, rewritten atomically every
+  ``checkpoint_minutes`` of wall time and at the end (a killed run loses at most that much);
+  ``train(..., resume=True)`` continues from it, on fresh episodes;
+* ``progress.jsonl``: one JSON line per PPO iteration (steps, wall time, mean return,
+  success / collision / timeout rates of the episodes finished in the iteration, reward terms,
+  losses), read by :func:`crowdbench.training.curves.plot_training`;
+* ``tb/``: rsl-rl's TensorBoard logs;
+* at the end, ``NAME.pt`` (the policy as a state dict, loadable with
+  ``torch.load(weights_only=True)``), ``NAME.json`` (steps, wall time, machine, config, final
+  rates) and ``curves.png``.
+
+Training episodes are ``(env_seed, k)`` with ``env_seed`` away from the evaluation seeds
+(``protocol.first_seed`` .. ``+ seeds``, 0-9 for the shipped suites), so that a policy is never
+scored on scenes it was trained on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import platform
+import signal
+import sys
+import time
+from collections import deque
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import torch
+import yaml
+
+from crowdbench.config import ConfigError, build, param, to_dict
+from crowdbench.scenario import Scenario, resolve_scenario
+from crowdbench.training.rsl import CrowdRunner
+from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
+from planners.intention_gru.model import INPUT_KEYS, load_model_config, save_policy
+
+CHECKPOINT = Path("checkpoints") / "last.pt"
+PROGRESS = "progress.jsonl"
+FINAL_WINDOW = 1000  # episodes over which the final training rates are reported
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    """PPO hyperparameters; the defaults are CrowdNav++'s published ones (SPEC section 6)."""
+
+    learning_rate: float = param(4e-5, gt=0.0, doc="optimizer learning rate")
+    optimizer: Literal["rmsprop", "adam", "adamw", "sgd"] = param(
+        "rmsprop", doc="torch optimizer (rsl-rl's names)"
+    )
+    rmsprop_alpha: float = param(0.99, gt=0.0, lt=1.0, doc="RMSProp smoothing constant alpha")
+    optimizer_eps: float = param(1e-5, gt=0.0, doc="optimizer eps (RMSProp, Adam)")
+    gamma: float = param(0.99, gt=0.0, le=1.0, doc="discount factor (per 0.25 s step)")
+    lam: float = param(0.95, ge=0.0, le=1.0, doc="GAE lambda")
+    max_grad_norm: float = param(0.5, gt=0.0, doc="gradient clipping norm")
+    num_steps_per_env: int = param(30, ge=1, doc="rollout steps per env per iteration")
+    num_learning_epochs: int = param(5, ge=1, doc="PPO epochs per iteration")
+    num_mini_batches: int = param(2, ge=1, doc="mini-batches per epoch (split over envs)")
+    clip_param: float = param(0.2, gt=0.0, doc="PPO ratio clip")
+    value_loss_coef: float = param(0.5, ge=0.0, doc="value loss coefficient")
+    entropy_coef: float = param(0.0, ge=0.0, doc="entropy bonus coefficient")
+    use_clipped_value_loss: bool = param(True, doc="clip the value update like the ratio")
+    schedule: Literal["fixed", "adaptive"] = param(
+        "fixed", doc="learning-rate schedule (adaptive: rsl-rl's KL-based)"
+    )
+    desired_kl: float = param(0.01, gt=0.0, doc="target KL of the adaptive schedule")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """One training run of an IntentionGRU policy (``training/*.yaml``)."""
+
+    name: str = param(doc="run name: the exported checkpoint is NAME.pt")
+    planner: str = param("intention_gru", doc="registered planner the checkpoint is for")
+    scenario: str = param("high_density", doc="training suite: shipped name or YAML path")
+    model: str | dict[str, Any] = param(
+        "cpu", doc="model size: cpu | published | a YAML path | a mapping of sizes"
+    )
+    reward: dict[str, Any] = param(
+        factory=dict, doc="overrides of the suite's reward (e.g. w_smooth: 0.2 for _Traj)"
+    )
+    seed: int = param(0, ge=0, doc="torch seed (initial weights, action sampling)")
+    env_seed: int = param(1000, ge=0, doc="training episodes are (env_seed, k)")
+    num_envs: int = param(16, ge=1, le=4096, doc="worlds stepped together")
+    total_steps: int = param(20_000_000, ge=1, doc="environment steps of the whole run")
+    share_trunk: bool = param(True, doc="actor and critic share the trunk (CrowdNav++)")
+    checkpoint_minutes: float = param(5.0, unit="min", gt=0.0, doc="wall time between checkpoints")
+    print_every: int = param(20, ge=0, doc="iterations between console summaries (0: never)")
+    torch_threads: int = param(
+        1,
+        ge=0,
+        doc="torch intra-op threads (0: torch's default; 2 collapse when a core is busy)",
+    )
+    ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
+
+
+def load_config(path: str | Path) -> TrainConfig:
+    """Read and validate a training config YAML."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such training config") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: invalid YAML: {exc}") from None
+    return build(TrainConfig, data, str(path))
+
+
+def training_scenario(cfg: TrainConfig) -> Scenario:
+    """The training suite with the config's reward overrides applied (validated)."""
+    spec = resolve_scenario(cfg.scenario)
+    if not cfg.reward:
+        return spec
+    reward = {**spec.to_dict()["reward"], **cfg.reward}
+    return spec.replace(reward=reward)
+
+
+def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
+    """The rsl-rl runner config of a training config."""
+    p = cfg.ppo
+    model = to_dict(load_model_config(cfg.model))
+    optimizer_cfg: dict[str, Any] = {"eps": p.optimizer_eps}
+    if p.optimizer == "rmsprop":
+        optimizer_cfg["alpha"] = p.rmsprop_alpha
+    if p.optimizer == "sgd":
+        optimizer_cfg = {}
+    return {
+        "num_steps_per_env": p.num_steps_per_env,
+        "save_interval": 10**12,  # checkpoints are ours (wall clock): see train()
+        "run_name": cfg.name,
+        "logger": "tensorboard",
+        "check_for_nan": True,
+        "obs_groups": {"actor": list(INPUT_KEYS), "critic": list(INPUT_KEYS)},
+        "algorithm": {
+            "class_name": "crowdbench.training.rsl:CrowdPPO",
+            "optimizer": p.optimizer,
+            "optimizer_cfg": optimizer_cfg,
+            "learning_rate": p.learning_rate,
+            "gamma": p.gamma,
+            "lam": p.lam,
+            "max_grad_norm": p.max_grad_norm,
+            "num_learning_epochs": p.num_learning_epochs,
+            "num_mini_batches": p.num_mini_batches,
+            "clip_param": p.clip_param,
+            "value_loss_coef": p.value_loss_coef,
+            "entropy_coef": p.entropy_coef,
+            "use_clipped_value_loss": p.use_clipped_value_loss,
+            "schedule": p.schedule,
+            "desired_kl": p.desired_kl,
+        },
+        "actor": {
+            "class_name": "crowdbench.training.rsl:IntentionGRUModel",
+            "model": model,
+            "distribution_cfg": {
+                "class_name": "rsl_rl.modules.distribution:GaussianDistribution",
+                "init_std": model["init_std"],
+                "std_type": "log",
+            },
+        },
+        "critic": {
+            "class_name": "crowdbench.training.rsl:IntentionGRUModel",
+            "model": model,
+            "share_trunk": cfg.share_trunk,
+        },
+    }
+
+
+def make_runner(
+    cfg: TrainConfig, log_dir: str | Path | None, device: str = "cpu"
+) -> tuple[CrowdRunner, CrowdVecEnv]:
+    """Seed torch, build the env and the rsl-rl runner of ``cfg``."""
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(cfg.seed)
+    env = CrowdVecEnv(training_scenario(cfg), cfg.num_envs, seed=cfg.env_seed, device=device)
+    if cfg.num_envs % cfg.ppo.num_mini_batches:
+        raise ConfigError(
+            f"num_envs {cfg.num_envs} is not a multiple of ppo.num_mini_batches "
+            f"{cfg.ppo.num_mini_batches} (recurrent mini-batches split the envs)"
+        )
+    runner = CrowdRunner(
+        env,
+        rsl_config(cfg),
+        log_dir=None if log_dir is None else str(log_dir),
+        device=device,
+        print_every=cfg.print_every,
+    )
+    return runner, env
+
+
+class ProgressLog:
+    """``progress.jsonl``: one line per iteration, appended and flushed (see the module doc)."""
+
+    def __init__(self, path: Path, iterations_done: int) -> None:
+        """Open ``path``, dropping lines of iterations after the checkpoint being resumed."""
+        self.path = path
+        self.recent: deque[EpisodeStats] = deque(maxlen=FINAL_WINDOW)
+        kept = []
+        if path.exists():
+            for line in path.read_text().splitlines():
+                try:
+                    row = json.loads(line)
+                except ValueError:
+                    continue  # a torn last line of a killed run
+                if row.get("iteration", math.inf) < iterations_done:
+                    kept.append(line)
+        path.write_text("".join(line + "\n" for line in kept))
+
+    def write(self, runner: CrowdRunner, env: CrowdVecEnv, stats: dict[str, Any]) -> None:
+        """Append the row of the iteration just finished."""
+        episodes = env.pop_episodes()
+        self.recent.extend(episodes)
+        n = len(episodes)
+        row: dict[str, Any] = {
+            "iteration": stats["iteration"],
+            "env_steps": runner.env_steps,
+            "wall_time": round(runner.wall_time, 3),
+            "episodes": n,
+            "return": float(np.mean([e.ret for e in episodes])) if n else None,
+            "episode_length": float(np.mean([e.length for e in episodes])) if n else None,
+        }
+        for outcome in OUTCOMES:
+            row[f"{outcome}_rate"] = sum(e.outcome == outcome for e in episodes) / n if n else None
+        row.update({f"reward/{k}": v for k, v in env.pop_reward_terms().items()})
+        row.update({f"loss/{k}": float(v) for k, v in stats["loss"].items()})
+        row["action_std"] = stats["action_std"]
+        row["fps"] = round(
+            env.num_envs
+            * runner.cfg["num_steps_per_env"]
+            / max(stats["collect_time"] + stats["learn_time"], 1e-9),
+            1,
+        )
+        with self.path.open("a") as fh:
+            fh.write(json.dumps(row) + "\n")
+            fh.flush()
+
+    def final_rates(self) -> dict[str, Any]:
+        """Outcome rates over the last :data:`FINAL_WINDOW` training episodes."""
+        n = len(self.recent)
+        rates: dict[str, Any] = {"episodes": n}
+        for outcome in OUTCOMES:
+            rates[f"{outcome}_rate"] = (
+                sum(e.outcome == outcome for e in self.recent) / n if n else None
+            )
+        return rates
+
+
+def machine() -> dict[str, Any]:
+    """Where a run trained: platform, CPU, core count, torch version and threads."""
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        "cpu_count": os.cpu_count(),
+        "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+        "device": "cpu",
+    }
+
+
+def train(
+    config_path: str | Path,
+    out_dir: str | Path,
+    resume: bool = True,
+    total_steps: int | None = None,
+) -> Path:
+    """Train the policy of ``config_path`` in ``out_dir`` and export it; returns ``NAME.pt``.
+
+    Args:
+        config_path: training config YAML (see :class:`TrainConfig`).
+        out_dir: run folder (see the module docstring); created if missing.
+        resume: continue from ``OUT/checkpoints/last.pt`` when it exists.
+        total_steps: environment steps of the whole run (overrides the config's).
+
+    A SIGINT or SIGTERM stops the run after the current iteration, writes the checkpoint and
+    exits with status ``128 + signal``; running the same command again resumes it.
+    """
+    cfg = load_config(config_path)
+    if total_steps is not None:
+        cfg = dataclasses.replace(cfg, total_steps=int(total_steps))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt = out / CHECKPOINT
+    if not (resume and ckpt.exists()):
+        (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+    runner, env = make_runner(cfg, out / "tb")
+    runner.add_git_repo_to_log(__file__)
+    if resume and ckpt.exists():
+        runner.load(ckpt)
+        print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
+    batch = cfg.num_envs * cfg.ppo.num_steps_per_env
+    iterations = max(1, math.ceil(cfg.total_steps / batch))
+    log = ProgressLog(out / PROGRESS, runner.iterations_done)
+    last_save = time.monotonic()
+    stop_signal: list[int] = []
+
+    def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
+        nonlocal last_save
+        log.write(r, env, stats)
+        if time.monotonic() - last_save >= cfg.checkpoint_minutes * 60:
+            r.save(ckpt)
+            last_save = time.monotonic()
+        return bool(stop_signal)
+
+    runner.callbacks.append(on_iteration)
+    previous = _install_stop_handlers(stop_signal)
+    try:
+        runner.learn(max(0, iterations - runner.iterations_done))
+    finally:
+        _restore_handlers(previous)
+    runner.save(ckpt)
+    if stop_signal:
+        print(
+            f"stopped at iteration {runner.iterations_done}: run again to resume", file=sys.stderr
+        )
+        raise SystemExit(128 + stop_signal[0])
+    return export_run(runner, env, cfg, out, log)
+
+
+def export_run(
+    runner: CrowdRunner, env: CrowdVecEnv, cfg: TrainConfig, out: Path, log: ProgressLog
+) -> Path:
+    """Write ``NAME.pt`` (policy state dict), ``NAME.json`` (provenance) and ``curves.png``."""
+    from crowdbench.runner import code_version
+    from crowdbench.training.curves import plot_training
+
+    scenario = env.scenario
+    meta = {
+        "name": cfg.name,
+        "planner": cfg.planner,
+        "training_scenario": scenario.name,
+        "scenario_hash": scenario.digest(),
+        "steps": runner.env_steps,
+        "iterations": runner.iterations_done,
+        "wall_time": round(runner.wall_time, 1),
+    }
+    actor = runner.alg.get_policy()
+    path = save_policy(actor.to_policy(), out / f"{cfg.name}.pt", meta)  # type: ignore[operator]
+    info = {
+        **meta,
+        "model": to_dict(actor.cfg),
+        "machine": machine(),
+        "config": to_dict(cfg),
+        "reward": to_dict(scenario.reward),
+        "final_training_rates": log.final_rates(),
+        "code": code_version(),
+    }
+    path.with_suffix(".json").write_text(json.dumps(info, indent=1) + "\n")
+    plot_training(out, out / "curves.png")
+    return path
+
+
+def _install_stop_handlers(flag: list[int]) -> dict[int, Any]:
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+
+    def handler(signum: int, frame: Any) -> None:
+        flag.append(signum)
+
+    previous: dict[int, Any] = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, handler)
+    return previous
+
+
+def _restore_handlers(previous: dict[int, Any]) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
+def main_train(argv: Sequence[str] | None = None) -> int:
+    """``crowdbench train CONFIG.yaml [--out DIR] [--steps N] [--no-resume]``; exit status."""
+    parser = argparse.ArgumentParser(prog="crowdbench train", description=train.__doc__)
+    parser.add_argument("config", help="training config YAML (training/*.yaml)")
+    parser.add_argument("--out", help="run folder (default: runs/train/<config stem>)")
+    parser.add_argument("--steps", type=int, help="total environment steps (overrides config)")
+    parser.add_argument("--no-resume", action="store_true", help="start over in --out")
+    args = parser.parse_args(argv)
+    out = args.out or str(Path("runs") / "train" / Path(args.config).stem)
+    path = train(args.config, out, resume=not args.no_resume, total_steps=args.steps)
+    print(f"checkpoint: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main_train())

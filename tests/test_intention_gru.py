@@ -1,0 +1,228 @@
+"""The IntentionGRU network, its rsl-rl wrapper, checkpoints, the planner and ONNX export."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from rsl_rl.utils import split_and_pad_trajectories
+from tensordict import TensorDict
+
+from planners.intention_gru import IntentionGRU, IntentionGRUTraj
+from planners.intention_gru.model import (
+    INPUT_KEYS,
+    ROBOT_FEATURES,
+    IntentionGRUPolicy,
+    count_parameters,
+    load_model_config,
+    load_policy,
+    make_head,
+    policy_inputs,
+    robot_features,
+    save_policy,
+)
+
+TINY = dict(
+    name="tiny",
+    edge_hidden=8,
+    attn_dim=8,
+    attn_heads=2,
+    spatial_dim=8,
+    robot_dim=8,
+    rh_attn_dim=4,
+    gru_embed=4,
+    gru_hidden=8,
+    gru_output=8,
+    head_hidden=8,
+)
+
+
+def random_inputs(n: int, k: int, visible: list[int], seed: int = 0) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    mask = torch.zeros(n, k)
+    for i, v in enumerate(visible):
+        mask[i, :v] = 1.0
+    pos = torch.randn(n, k, 2, generator=g) * 3 * mask[..., None]
+    vel = torch.randn(n, k, 2, generator=g) * mask[..., None]
+    return {
+        "robot": torch.randn(n, ROBOT_FEATURES, generator=g),
+        "neighbor_position": pos,
+        "neighbor_velocity": vel,
+        "neighbor_mask": mask,
+    }
+
+
+def test_published_size_is_crowdnav_pp():
+    cfg = load_model_config("published")
+    policy = IntentionGRUPolicy(cfg)
+    critic_head = make_head(cfg.gru_output, cfg.head_hidden, 1, 1.0)
+    total = count_parameters(policy) + count_parameters(critic_head)
+    assert 1.6e6 < total < 1.8e6
+    cpu = load_model_config("cpu")
+    assert 60e3 < count_parameters(IntentionGRUPolicy(cpu)) < 100e3
+
+
+def test_unknown_model_key_names_the_key(tmp_path):
+    bad = tmp_path / "m.yaml"
+    bad.write_text("name: x\nattn_width: 3\n")
+    with pytest.raises(ValueError, match="attn_width"):
+        load_model_config(bad)
+
+
+def test_robot_features_by_hand():
+    obs = {
+        "position": np.array([[1.0, 2.0]], np.float32),
+        "goal": np.array([[4.0, 6.0]], np.float32),
+        "velocity": np.array([[0.5, -0.5]], np.float32),
+        "radius": np.array([[0.3]], np.float32),
+        "v_max": np.array([[1.0]], np.float32),
+    }
+    np.testing.assert_allclose(
+        robot_features(obs)[0], [1, 2, 3, 4, 5, 0.5, -0.5, 0.3, 1.0], rtol=1e-6
+    )
+
+
+def test_output_does_not_depend_on_slot_count():
+    """Empty slots change nothing: a model trained with K slots runs with any K."""
+    torch.manual_seed(0)
+    policy = IntentionGRUPolicy(load_model_config(TINY)).eval()
+    small = random_inputs(3, 5, [5, 2, 0])
+    big = {k: v.clone() for k, v in small.items()}
+    for key in ("neighbor_position", "neighbor_velocity"):
+        big[key] = torch.cat([small[key], torch.randn(3, 15, 2)], dim=1)  # garbage in empty slots
+    big["neighbor_mask"] = torch.cat([small["neighbor_mask"], torch.zeros(3, 15)], dim=1)
+    h = torch.zeros(3, 8)
+    with torch.no_grad():
+        a1, h1 = policy(*(small[k] for k in INPUT_KEYS), h)
+        a2, h2 = policy(*(big[k] for k in INPUT_KEYS), h)
+        # K = 0: nobody sensed, the dummy edge only, same as row 2 above
+        empty = {
+            k: (v[2:, :0] if v.dim() > 2 or k == "neighbor_mask" else v[2:])
+            for k, v in small.items()
+        }
+        a3, _ = policy(*(empty[k] for k in INPUT_KEYS), h[2:])
+    torch.testing.assert_close(a1, a2, atol=1e-6, rtol=1e-5)
+    torch.testing.assert_close(h1, h2, atol=1e-6, rtol=1e-5)
+    torch.testing.assert_close(a1[2:], a3, atol=1e-6, rtol=1e-5)
+
+
+def test_update_path_matches_rollout_path():
+    """rsl-rl's padded trajectories give the features the step-by-step rollout gave."""
+    from crowdbench.training.rsl import IntentionGRUModel
+
+    torch.manual_seed(1)
+    t_len, n, k = 6, 3, 4
+    steps = [random_inputs(n, k, [4, 1, 0], seed=s) for s in range(t_len)]
+    obs = [TensorDict(s, batch_size=[n]) for s in steps]
+    groups = {"actor": list(INPUT_KEYS)}
+    dist = {"class_name": "rsl_rl.modules.distribution:GaussianDistribution", "std_type": "log"}
+    model = IntentionGRUModel(obs[0], groups, "actor", 2, model=TINY, distribution_cfg=dist)
+    dones = torch.zeros(t_len, n, 1, dtype=torch.long)
+    dones[2, 0] = 1
+    dones[4, 1] = 1
+    rollout = []
+    with torch.no_grad():
+        for t in range(t_len):
+            rollout.append(model(obs[t]))
+            model.reset(dones[t, :, 0])
+        stacked = torch.stack(obs)  # [T, N]
+        padded, masks = split_and_pad_trajectories(stacked, dones)
+        h0 = torch.zeros(1, masks.shape[1], 8)  # every trajectory starts from a zero state
+        batch = model(padded, masks=masks, hidden_state=h0)
+    torch.testing.assert_close(batch, torch.stack(rollout), atol=1e-6, rtol=1e-5)
+
+
+def test_checkpoint_round_trip(tmp_path):
+    torch.manual_seed(2)
+    policy = IntentionGRUPolicy(load_model_config(TINY)).eval()
+    path = save_policy(policy, tmp_path / "p.pt", {"training_scenario": "low_density", "steps": 5})
+    blob = torch.load(path, weights_only=True)  # plain tensors and numbers only
+    assert blob["meta"]["steps"] == 5
+    loaded, meta = load_policy(path)
+    assert meta["training_scenario"] == "low_density"
+    x = random_inputs(2, 3, [3, 1])
+    h = torch.randn(2, 8)
+    with torch.no_grad():
+        torch.testing.assert_close(
+            policy(*(x[k] for k in INPUT_KEYS), h), loaded(*(x[k] for k in INPUT_KEYS), h)
+        )
+
+
+def test_missing_checkpoint_fails_clearly(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nowhere.pt"):
+        IntentionGRU(checkpoint=str(tmp_path / "nowhere.pt"))
+    assert IntentionGRUTraj.shipped_checkpoint("low").name == "intention_gru_traj_low.pt"
+    if not IntentionGRU.shipped_checkpoint("high").exists():
+        with pytest.raises(FileNotFoundError, match="intention_gru_high.pt"):
+            IntentionGRU()
+
+
+def _obs_rows(n: int, k: int, seed: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    mask = np.zeros((n, k), np.float32)
+    mask[:, : k // 2] = 1
+    return {
+        "position": rng.normal(size=(n, 2)).astype(np.float32),
+        "velocity": rng.normal(size=(n, 2)).astype(np.float32),
+        "goal": np.tile(np.float32([0.0, 4.0]), (n, 1)),
+        "v_max": np.ones((n, 1), np.float32),
+        "heading": np.zeros((n, 1), np.float32),
+        "radius": np.full((n, 1), 0.3, np.float32),
+        "neighbor_position": (rng.normal(size=(n, k, 2)) * mask[..., None]).astype(np.float32),
+        "neighbor_velocity": (rng.normal(size=(n, k, 2)) * mask[..., None]).astype(np.float32),
+        "neighbor_radius": np.full((n, k), 0.3, np.float32) * mask,
+        "neighbor_mask": mask,
+    }
+
+
+@pytest.fixture
+def tiny_checkpoint(tmp_path):
+    torch.manual_seed(3)
+    policy = IntentionGRUPolicy(load_model_config(TINY)).eval()
+    return save_policy(policy, tmp_path / "tiny.pt", {"training_scenario": "low_density"})
+
+
+def test_planner_keeps_state_per_row_and_forgets_on_reset(tiny_checkpoint):
+    planner = IntentionGRU(checkpoint=str(tiny_checkpoint))
+    assert planner.training_scenario == "low_density"
+    obs = [_obs_rows(2, 6, s) for s in range(3)]
+    planner.reset(2, 0.25)
+    first = planner.act(obs[0])
+    second = planner.act(obs[1])
+    planner.reset_agents(np.array([0]))
+    third = planner.act(obs[0])
+    # row 0 restarted: it acts as at an episode start; row 1 carried its state on
+    np.testing.assert_allclose(third[0], first[0], atol=1e-6)
+    assert not np.allclose(third[1], first[1])
+    # the same rows alone, one at a time, give the same answers (no cross-row leakage)
+    solo = IntentionGRU(checkpoint=str(tiny_checkpoint))
+    solo.reset(1, 0.25)
+    one = {k: v[1:] for k, v in obs[0].items()}
+    np.testing.assert_allclose(solo.act(one)[0], first[1], atol=1e-6)
+    np.testing.assert_allclose(
+        solo.act({k: v[1:] for k, v in obs[1].items()})[0], second[1], atol=1e-6
+    )
+
+
+def test_onnx_matches_torch(tiny_checkpoint, tmp_path):
+    ort = pytest.importorskip("onnxruntime")
+    from crowdbench.training.export import export_onnx
+
+    path = export_onnx(tiny_checkpoint, tmp_path / "tiny.onnx")
+    policy, _ = load_policy(tiny_checkpoint)
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    for n, k in ((1, 3), (4, 7)):
+        h_torch = torch.zeros(n, 8)
+        h_onnx = np.zeros((n, 8), np.float32)
+        for step in range(3):
+            x = policy_inputs(_obs_rows(n, k, 10 * n + step))
+            with torch.no_grad():
+                a_torch, h_torch = policy(
+                    *(torch.from_numpy(x[key]) for key in INPUT_KEYS), h_torch
+                )
+            a_onnx, h_onnx = session.run(None, {**x, "h_in": h_onnx})
+            np.testing.assert_allclose(a_onnx, a_torch.numpy(), atol=1e-5, rtol=1e-4)
+            np.testing.assert_allclose(h_onnx, h_torch.numpy(), atol=1e-5, rtol=1e-4)
+    assert math.isfinite(float(np.abs(a_onnx).sum()))

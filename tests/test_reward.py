@@ -1,0 +1,71 @@
+"""reward_terms: the SPEC 5 formulas as numpy writes them, for one world or a batch."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from crowdbench.reward import curvature_change, reward_terms
+from crowdbench.scenario import RewardSpec
+
+
+def numpy_terms(spec, d_min, collided, reached, dist_prev, dist_now, last4):
+    """SPEC section 5 in vectorised numpy (the formulas of reward.py's comments)."""
+    event = np.where(collided, spec.collision, np.where(reached, spec.goal, 0.0))
+    uncomfortable = (~collided) & (~reached) & (d_min >= 0) & (d_min < spec.discomfort_distance)
+    discomfort = np.where(
+        uncomfortable, spec.discomfort_offset + spec.discomfort_slope * d_min, 0.0
+    )
+    progress = spec.progress * (dist_prev - dist_now)
+    curvature = np.zeros_like(progress)
+    if spec.w_smooth > 0 and last4 is not None:
+        p = 1.0 - np.exp(-curvature_change(last4))
+        curvature = -spec.w_smooth * np.where(
+            p > spec.curvature_threshold, spec.curvature_scale * p, 0.0
+        )
+    total = event + discomfort + progress + curvature
+    return {"event": event, "discomfort": discomfort, "progress": progress,
+            "curvature": curvature, "total": total}  # fmt: skip
+
+
+def random_inputs(rng, n):
+    d = rng.choice([-0.1, 0.0, 0.1, 0.2, 0.5, np.inf, np.nan], n) + rng.normal(0, 0.05, n)
+    d[::5] = 0.2  # exactly the discomfort distance
+    collided, reached = rng.random(n) < 0.2, rng.random(n) < 0.2
+    dist_prev, dist_now = rng.uniform(0, 8, n), rng.uniform(0, 8, n)
+    dist_now[::3] = dist_prev[::3]  # no progress
+    last4 = np.cumsum(rng.normal(0, 0.3, (n, 4, 2)), axis=1)
+    return d, collided, reached, dist_prev, dist_now, last4
+
+
+def test_terms_match_the_numpy_formulas_bit_for_bit():
+    rng = np.random.default_rng(0)
+    for spec in (RewardSpec(), RewardSpec(w_smooth=0.2, progress=-0.5)):
+        args = random_inputs(rng, 200)
+        got = reward_terms(spec, *args)
+        want = numpy_terms(spec, *args)
+        assert list(got) == list(want)
+        for key in want:
+            assert got[key].tobytes() == want[key].tobytes(), key
+
+
+def test_a_batch_of_worlds_gives_each_world_its_terms():
+    rng = np.random.default_rng(1)
+    spec = RewardSpec(w_smooth=0.2)
+    n_b, n_r = 5, 3
+    d, collided, reached, prev, now, last4 = random_inputs(rng, n_b * n_r)
+    got = reward_terms(
+        spec,
+        d.reshape(n_b, n_r),
+        collided.reshape(n_b, n_r),
+        reached.reshape(n_b, n_r),
+        prev.reshape(n_b, n_r),
+        now.reshape(n_b, n_r),
+        last4.reshape(n_b, n_r, 4, 2),
+    )
+    for b in range(n_b):
+        rows = slice(b * n_r, (b + 1) * n_r)
+        want = reward_terms(spec, d[rows], collided[rows], reached[rows], prev[rows], now[rows],
+                            last4[rows])  # fmt: skip
+        for key, value in want.items():
+            assert got[key].shape == (n_b, n_r)
+            assert got[key][b].tobytes() == value.tobytes(), key

@@ -1,0 +1,139 @@
+"""CrowdSim's batch helpers: a batch of worlds steps exactly as each world alone."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from crowdbench.registry import make_planner
+from crowdbench.scenario import resolve_scenario
+from crowdbench.sim import (
+    _TINY32,
+    CrowdSim,
+    _clip_speed,
+    observe_many,
+    planned_many,
+    step_many,
+)
+
+
+def make_sims(name: str, n: int, controlled=(), **changes) -> list[CrowdSim]:
+    spec = resolve_scenario(name)
+    if changes:
+        spec = spec.replace(**changes)
+    sims = [
+        CrowdSim(spec, robot_planner=make_planner("orca"), controlled=controlled) for _ in range(n)
+    ]
+    for b, sim in enumerate(sims):
+        sim.reset(b, 0)
+    return sims
+
+
+def state(sim: CrowdSim) -> tuple:
+    return (
+        sim.positions.tobytes(),
+        sim.velocities.tobytes(),
+        sim.goals.tobytes(),
+        sim.headings.tobytes(),
+        tuple(sim.robot_outcome),
+        sim.t_step,
+    )
+
+
+@pytest.mark.parametrize(
+    ("name", "controlled", "changes"),
+    [
+        ("high_density", (), {}),
+        ("bottleneck", (0, 4), {}),
+        # the curvature term: worlds restart at different steps, so some lack four positions
+        ("high_density", (0,), {"reward": {"w_smooth": 0.2}}),
+    ],
+)
+def test_step_many_steps_each_world_as_it_would_alone(name, controlled, changes):
+    batch = make_sims(name, 3, controlled, **changes)
+    alone = make_sims(name, 3, controlled, **changes)
+    rng = np.random.default_rng(0)
+    for t in range(40):
+        actions = rng.uniform(-1.5, 1.5, (3, len(controlled), 2)) if controlled else None
+        got = step_many(batch, actions)
+        for b, sim in enumerate(alone):
+            desired = sim.planned(sim.observations())
+            if controlled:
+                desired[sim.controlled] = actions[b]
+            want = sim.step(desired)
+            assert state(batch[b]) == state(sim)
+            for field in ("rewards", "d_human", "d_wall", "collision", "success", "terminated"):
+                assert getattr(got[b], field).tobytes() == getattr(want, field).tobytes(), field
+            assert got[b].truncated == want.truncated
+            for key, value in want.reward_terms.items():
+                assert got[b].reward_terms[key].tobytes() == value.tobytes(), key
+        for b, (x, y) in enumerate(zip(batch, alone, strict=True)):
+            if x.done:  # restart both on the next episode
+                x.reset(b, t + 1)
+                y.reset(b, t + 1)
+
+
+def test_observe_many_and_planned_many_stack_each_world():
+    sims = make_sims("bottleneck", 3)
+    for _ in range(5):
+        step_many(sims)
+    rows = np.array([0, 3, 4])
+    got = observe_many(sims, rows, max_neighbors=4, max_obstacles=2)
+    per_world = [sim.rows_of(sim.observations(), rows, 4, 2) for sim in sims]
+    for key, value in got.items():
+        np.testing.assert_array_equal(value, np.concatenate([o[key] for o in per_world]))
+    desired = planned_many(sims)
+    for b, sim in enumerate(sims):
+        np.testing.assert_array_equal(desired[b], sim.planned(sim.observations()))
+
+
+def test_a_batch_must_share_one_layout():
+    low = CrowdSim(resolve_scenario("low_density"), robot_planner=make_planner("orca"))
+    high = CrowdSim(resolve_scenario("high_density"), robot_planner=make_planner("orca"))
+    with pytest.raises(ValueError, match="does not share"):
+        step_many([low, high])
+    with pytest.raises(ValueError, match="actions"):
+        step_many(make_sims("high_density", 2, (0,)), np.zeros((2, 2, 2)))
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_speed_clip_is_the_vectorised_expression(dtype):
+    rng = np.random.default_rng(1)
+    desired = rng.normal(0.0, 2.0, (3, 50, 2)) * 10.0 ** rng.integers(-14, 1, (3, 50, 1))
+    desired = desired.astype(dtype)
+    v_max = rng.uniform(0.5, 1.5, (3, 50))
+    out = np.empty((3, 50, 2))
+    assert _clip_speed(desired, v_max, _TINY32 if dtype == np.float32 else 1e-12, out)
+    for b in range(3):
+        speed = np.linalg.norm(desired[b], axis=1)
+        scale = np.minimum(1.0, v_max[b] / np.maximum(speed, 1e-12))
+        assert out[b].tobytes() == (desired[b] * scale[:, None]).tobytes()
+    desired[1, 7, 0] = np.inf
+    assert not _clip_speed(desired, v_max, 1e-12, out)
+
+
+def test_step_checks_the_desired_velocities():
+    sim = make_sims("high_density", 1)[0]
+    with pytest.raises(ValueError, match="finite"):
+        sim.step(np.full((sim.n_agents, 2), np.nan))
+    with pytest.raises(ValueError, match="per world"):
+        sim.step(np.zeros((sim.n_agents, 3)))
+    assert sim.t_step == 0  # nothing moved
+
+
+def test_worlds_with_different_walls_batch_together():
+    batch, alone = make_sims("bottleneck", 3), make_sims("bottleneck", 3)
+    for sims in (batch, alone):  # world 1 keeps two of its walls, world 2 none
+        for b, keep in ((1, 2), (2, 0)):
+            world = sims[b].world
+            world.reset(world.positions, sims[b].radii, world.segments[:keep])
+    for _ in range(10):
+        got = observe_many(batch)
+        want = [sim.observations() for sim in alone]
+        for key, value in got.items():
+            np.testing.assert_array_equal(value, np.concatenate([o[key] for o in want]))
+        results = step_many(batch)
+        for b, sim in enumerate(alone):
+            res = sim.step(sim.planned(want[b]))
+            assert state(batch[b]) == state(sim)
+            assert results[b].d_wall.tobytes() == res.d_wall.tobytes()

@@ -1,0 +1,232 @@
+"""Training: the VecEnv against the PettingZoo env, rewards by hand, a tiny PPO run end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+import crowdbench
+from crowdbench.config import ConfigError
+from crowdbench.reward import curvature_change, reward_terms
+from crowdbench.scenario import RewardSpec, resolve_scenario
+from crowdbench.sim import CrowdSim
+from crowdbench.training.vec_env import CrowdVecEnv
+
+TINY = dict(
+    name="tiny",
+    edge_hidden=8,
+    attn_dim=8,
+    attn_heads=2,
+    spatial_dim=8,
+    robot_dim=8,
+    rh_attn_dim=4,
+    gru_embed=4,
+    gru_hidden=8,
+    gru_output=8,
+    head_hidden=8,
+)
+
+
+def _robot_actions(steps: int, seed: int) -> np.ndarray:
+    """Toward the goal with noise, some above v_max (clipped by the env), one NaN-free path."""
+    rng = np.random.default_rng(seed)
+    return np.array([[0.0, 1.0]]) + rng.normal(0.0, 0.5, size=(steps, 2))
+
+
+@pytest.mark.parametrize("suite", ["low_density", "high_density"])
+def test_vecenv_world_matches_parallel_env(suite):
+    """World b of the VecEnv replays episodes b, b + B of the seed as the PettingZoo env does."""
+    seed, b, n, steps = 11, 2, 3, 80
+    vec = CrowdVecEnv(suite, num_envs=n, seed=seed)
+    env = crowdbench.parallel_env(suite)
+    env.reset(seed=seed, options={"episode": b})
+    actions = _robot_actions(steps, seed)
+    others = np.random.default_rng(1).normal(size=(steps, n, 2))
+    episodes = 1
+    for t in range(steps):
+        np.testing.assert_array_equal(vec.sims[b].positions, env.sim.positions)
+        np.testing.assert_array_equal(vec.sims[b].goals, env.sim.goals)
+        batch = torch.as_tensor(others[t])
+        batch[b] = torch.as_tensor(actions[t])
+        _, rewards, dones, _ = vec.step(batch)
+        _, rew, term, trunc, _ = env.step({"robot_0": actions[t]})
+        assert float(rewards[b]) == pytest.approx(rew["robot_0"], abs=1e-6)
+        assert bool(dones[b]) == (term["robot_0"] or trunc["robot_0"])
+        if bool(dones[b]):  # world b moved on to episode b + n: so does the PettingZoo env
+            env.reset(seed=seed, options={"episode": b + n * episodes})
+            episodes += 1
+    np.testing.assert_array_equal(vec.sims[b].positions, env.sim.positions)
+    assert episodes >= 2, "the test should cross an episode boundary"
+
+
+def test_finished_worlds_restart_on_the_next_episode_of_the_scheme():
+    spec = resolve_scenario("low_density").replace(world={"time_limit": 1.0})  # 4 steps
+    vec = CrowdVecEnv(spec, num_envs=2, seed=5)
+    assert vec.max_neighbors == 5  # 20 robot slots capped at the 5 other agents
+    for _ in range(4):
+        obs, _, dones, extras = vec.step(torch.zeros(2, 2))
+    assert dones.tolist() == [1, 1]
+    assert extras["time_outs"].tolist() == [True, True]
+    assert extras["log"]["Episode/timeout_rate"].tolist() == [1.0, 1.0]
+    assert [vec.episode_index(b) for b in range(2)] == [2, 3]  # k = b + B
+    fresh = CrowdSim(spec, controlled=[0])
+    fresh.reset(5, 3)
+    np.testing.assert_array_equal(vec.sims[1].positions, fresh.positions)
+    assert obs["neighbor_mask"].shape == (2, 5)
+    assert [e.episode for e in vec.pop_episodes()] == [0, 1]
+    _, rewards, _, _ = vec.step(torch.tensor([[float("nan"), 0.0], [1e30, -1e30]]))
+    assert torch.isfinite(rewards).all()  # non-finite actions stand still, huge ones clip
+
+
+def test_reward_terms_by_hand():
+    spec = RewardSpec()
+    # collision, discomfort at d = 0.1, free, goal
+    d = np.array([-0.05, 0.1, 0.6, 0.3])
+    collided = np.array([True, False, False, False])
+    reached = np.array([False, False, False, True])
+    prev = np.array([5.0, 5.0, 5.0, 0.4])
+    now = np.array([4.9, 5.1, 4.75, 0.2])
+    t = reward_terms(spec, d, collided, reached, prev, now, None)
+    np.testing.assert_allclose(t["event"], [-0.25, 0.0, 0.0, 1.0])
+    np.testing.assert_allclose(t["discomfort"], [0.0, -0.1 + 0.1 / 2, 0.0, 0.0])
+    # progress c (dist_prev - dist_now) with c = 0.1 1/m
+    np.testing.assert_allclose(t["progress"], [0.01, -0.01, 0.025, 0.02])
+    np.testing.assert_allclose(t["curvature"], 0.0)
+    # total: -0.25 + 0.01; -0.05 - 0.01; 0.025; 1 + 0.02
+    np.testing.assert_allclose(t["total"], [-0.24, -0.06, 0.025, 1.02])
+
+
+def test_curvature_penalty_on_a_zig_zag_by_hand():
+    # straight, then a turn: k_0 = 0 (collinear), k_1 through (1,0), (2,0), (2.5,0.5)
+    zig = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.5, 0.5]]])
+    # k = 2 |cross| / (d01 d12 d02) with cross = 1 * 0.5 - 0 * 1.5
+    k1 = 2 * 0.5 / (1.0 * math.sqrt(0.5) * math.sqrt(2.5))
+    np.testing.assert_allclose(curvature_change(zig), [k1])
+    p = 1 - math.exp(-k1)  # 0.59 > tau_c = 0.5: penalised
+    spec = RewardSpec(w_smooth=0.2)
+    zero = np.zeros(1)
+    no = np.zeros(1, dtype=bool)
+    t = reward_terms(spec, np.full(1, 9.0), no, no, zero, zero, zig)
+    np.testing.assert_allclose(t["curvature"], [-0.2 * p])
+    # a gentle bend: p below tau_c, no penalty; the base reward never has the term
+    gentle = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.1]]])
+    assert 1 - math.exp(-curvature_change(gentle)[0]) < 0.5
+    assert reward_terms(spec, np.full(1, 9.0), no, no, zero, zero, gentle)["curvature"][0] == 0.0
+    assert (
+        reward_terms(RewardSpec(), np.full(1, 9.0), no, no, zero, zero, zig)["curvature"][0] == 0.0
+    )
+
+
+def test_vecenv_logs_the_curvature_term_of_a_zig_zag():
+    """A robot alone, driven along a right-angle turn, gets the hand-computed penalty."""
+    spec = resolve_scenario("low_density")
+    spec = spec.replace(humans=[{"count": 0}], reward={**spec.to_dict()["reward"], "w_smooth": 0.2})
+    vec = CrowdVecEnv(spec, num_envs=1, seed=0)
+    assert vec.max_neighbors == 0
+    logs = [vec.step(torch.tensor([a]))[3]["log"] for a in ([0.0, 1.0], [0.0, 1.0], [1.0, 0.0])]
+    # positions (0,-4), (0,-3.75), (0,-3.5), (0.25,-3.5): k_0 = 0, k_1 = 1 / (0.25 sqrt(2) / 2)
+    k1 = 2 * 0.25 * 0.25 / (0.25 * 0.25 * 0.25 * math.sqrt(2))
+    p = 1 - math.exp(-k1)
+    assert float(logs[2]["Reward/curvature"][0]) == pytest.approx(-0.2 * p, abs=1e-4)
+    assert float(logs[1]["Reward/curvature"][0]) == 0.0
+
+
+def _tiny_config(tmp_path, **changes) -> str:
+    cfg = {
+        "name": "tiny_low",
+        "scenario": "low_density",
+        "model": TINY,
+        "num_envs": 4,
+        "total_steps": 64,
+        "print_every": 0,
+        "ppo": {"num_steps_per_env": 8, "learning_rate": 1e-3},
+    }
+    cfg.update(changes)
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return str(path)
+
+
+def test_unknown_training_key_is_an_error(tmp_path):
+    from crowdbench.training.train import load_config
+
+    with pytest.raises(ConfigError, match="tiny.yaml: ppo.lr: unknown key"):
+        load_config(_tiny_config(tmp_path, ppo={"lr": 0.1}))
+
+
+def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path):
+    from crowdbench.runner import read_results, run_suite
+    from crowdbench.training.train import CHECKPOINT, train
+    from planners.intention_gru import IntentionGRU
+
+    config = _tiny_config(tmp_path)
+    out = tmp_path / "run"
+    path = train(config, out)  # 2 iterations of 4 envs x 8 steps
+    rows = [json.loads(line) for line in (out / "progress.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in rows] == [0, 1]
+    assert rows[-1]["env_steps"] == 64
+    assert (out / "curves.png").stat().st_size > 0
+    assert any((out / "tb").glob("events.out.tfevents.*"))
+    info = json.loads(path.with_suffix(".json").read_text())
+    assert info["steps"] == 64 and info["machine"]["cpu_count"] >= 1
+    assert info["training_scenario"] == "low_density"
+    # the training state loads without unpickling code; a longer budget resumes from it
+    state = torch.load(out / CHECKPOINT, weights_only=True)
+    assert state["iter"] == 2
+    rounds = np.array(state["env_state"]["rounds"])
+    train(config, out, total_steps=96)
+    rows = [json.loads(line) for line in (out / "progress.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in rows] == [0, 1, 2]
+    assert rows[-1]["env_steps"] == 96
+    resumed = torch.load(out / CHECKPOINT, weights_only=True)["env_state"]["rounds"]
+    assert np.all(np.array(resumed) > rounds)  # the resumed run moved on to fresh episodes
+
+    # the exported policy drives the robot of the PettingZoo env ...
+    planner = IntentionGRU(checkpoint=str(path))
+    assert planner.training_scenario == "low_density"
+    env = crowdbench.parallel_env("low_density")
+    obs, _ = env.reset(seed=0)
+    planner.reset(1, env.sim.dt)
+    start = env.sim.positions[0].copy()
+    for _ in range(20):
+        if not env.agents:
+            break
+        batch = {k: v[None] for k, v in obs["robot_0"].items()}
+        obs, *_ = env.step({"robot_0": planner.act(batch)[0]})
+    assert not np.array_equal(env.sim.positions[0], start)
+    # ... and in the suite runner, which records its training scenario
+    spec = resolve_scenario("low_density").replace(world={"time_limit": 5.0})
+    name = f"planners.intention_gru:IntentionGRU:checkpoint={path}"
+    results = run_suite(
+        spec, [name], tmp_path / "eval", seeds=1, episodes=2, workers=1, progress=False
+    )
+    records = read_results(results)
+    assert len(records) == 2 and {r["training"] for r in records} == {"low_density"}
+
+
+def test_ppo_shares_the_trunk_and_uses_spec_optimizer(tmp_path):
+    from crowdbench.training.train import load_config, make_runner
+
+    runner, _ = make_runner(load_config(_tiny_config(tmp_path, total_steps=32)), None)
+    alg = runner.alg
+    actor_ids = {id(p) for p in alg.actor.parameters()}
+    assert not actor_ids & {id(p) for p in alg.critic.parameters()}  # trunk counted once
+    group = alg.optimizer.param_groups[0]
+    assert isinstance(alg.optimizer, torch.optim.RMSprop)
+    assert (group["alpha"], group["eps"], group["lr"]) == (0.99, 1e-5, 1e-3)
+    assert len(group["params"]) == len({id(p) for p in group["params"]})
+    trunk = {k: v.clone() for k, v in alg.actor.trunk.state_dict().items()}
+    calls = []
+    encode = alg.actor.trunk.encode
+    alg.actor.trunk.encode = lambda *a: calls.append(1) or encode(*a)
+    runner.learn(1)
+    # rollout: 8 steps, one trunk pass each (+1 for the bootstrap value); update: the critic
+    # reuses the actor's pass, so 5 epochs x 2 mini-batches x (1 call per slot-count bucket)
+    assert len(calls) <= 8 + 1 + 5 * 2 * 4
+    changed = [k for k, v in alg.actor.trunk.state_dict().items() if not torch.equal(v, trunk[k])]
+    assert changed
