@@ -46,6 +46,8 @@ leaderboards: $(STAMP)
 	done
 	$(BIN)/crowdbench run scenarios/orca_sweep.yaml --out runs/leaderboards/orca_sweep
 	$(BIN)/crowdbench leaderboard runs/leaderboards --out leaderboards --quiet
+	$(BIN)/crowdbench render runs/leaderboards/high_density --episode 0:7 --planner orca \
+		--planner orca_full --planner sfm --planner linear --out leaderboards/high_density_episode.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check crowdbench planners tests bench

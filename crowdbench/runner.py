@@ -180,18 +180,8 @@ def episode_record(
         robot = scenario.robots[r]
         records.append(
             {
-                "kind": "episode",
-                "format": FORMAT_VERSION,
-                "suite": scenario.name,
-                "scenario_hash": scenario.digest(),
-                "planner": choice.label,
-                "planner_name": choice.name,
-                "planner_params": planner.params_dict(),
+                **_record_head(scenario, choice, planner.params_dict(), code, seed, k, r),
                 "training": getattr(planner, "training_scenario", None),
-                "code": code or {},
-                "seed": seed,
-                "episode": k,
-                "robot": r,
                 "outcome": outcome,
                 "reason": reason,
                 "time": float(sim.robot_time[r]) if reason is None else sim.time,
@@ -497,24 +487,39 @@ def _drain(
         raise
 
 
+def _record_head(
+    scenario: Scenario,
+    choice: PlannerChoice,
+    params: dict[str, Any],
+    code: dict[str, str] | None,
+    seed: int,
+    k: int,
+    robot: int,
+) -> dict[str, Any]:
+    """The fields that say which episode a record is of, and what made it."""
+    return {
+        "kind": "episode",
+        "format": FORMAT_VERSION,
+        "suite": scenario.name,
+        "scenario_hash": scenario.digest(),
+        "planner": choice.label,
+        "planner_name": choice.name,
+        "planner_params": params,
+        "code": code or {},
+        "seed": seed,
+        "episode": k,
+        "robot": robot,
+    }
+
+
 def _lost_records(
     scenario: Scenario, choice: PlannerChoice, job: Job, code: dict[str, str]
 ) -> list[dict[str, Any]]:
     """Records for an episode whose worker died every time it was tried."""
     return [
         {
-            "kind": "episode",
-            "format": FORMAT_VERSION,
-            "suite": scenario.name,
-            "scenario_hash": scenario.digest(),
-            "planner": choice.label,
-            "planner_name": choice.name,
-            "planner_params": dict(choice.params),
+            **_record_head(scenario, choice, dict(choice.params), code, job.seed, job.episode, r),
             "training": None,
-            "code": code,
-            "seed": job.seed,
-            "episode": job.episode,
-            "robot": r,
             "outcome": "planner_error",
             "reason": f"worker process died {MAX_WORKER_DEATHS} times playing this episode",
             "time": 0.0,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -61,6 +62,8 @@ def test_every_registered_planner_documents_its_parameters():
 
 def test_a_third_party_plugin_is_found_through_its_entry_point(tmp_path):
     target = tmp_path / "site"
+    source = tmp_path / "plugin"  # build a copy: the checkout stays clean of build files
+    shutil.copytree(PLUGIN, source)
     subprocess.run(
         [
             sys.executable,
@@ -72,7 +75,7 @@ def test_a_third_party_plugin_is_found_through_its_entry_point(tmp_path):
             "--no-build-isolation",
             "--target",
             str(target),
-            str(PLUGIN),
+            str(source),
         ],
         check=True,
         cwd=tmp_path,
