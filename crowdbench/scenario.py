@@ -360,8 +360,41 @@ class SquareCrossing(Layout):
         return self.width / 2 + 6.0
 
 
+class TwoZones(Layout):
+    """A layout with a start zone above y = 0 and one below; humans cross between them.
+
+    Subclasses give ``_zone_point(rng, side)``, a random point of the zone on ``side`` (+1
+    above, -1 below), and a ``gap`` field.
+    """
+
+    gap: float
+
+    def _zone_point(self, g: np.random.Generator, side: float) -> np.ndarray:
+        raise NotImplementedError
+
+    def place(
+        self,
+        rng: np.random.Generator,
+        radii: np.ndarray,
+        fixed: np.ndarray,
+        fixed_r: np.ndarray,
+        walls: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Half the crowd starts in each zone (even humans above) and heads for the other."""
+
+        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
+            side = 1.0 if i % 2 == 0 else -1.0
+            return self._zone_point(g, side), self._zone_point(g, -side)
+
+        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
+
+    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+        """A point in the other zone."""
+        return self._zone_point(rng, -1.0 if position[1] > 0 else 1.0)
+
+
 @dataclasses.dataclass(frozen=True)
-class Corridor(Layout):
+class Corridor(TwoZones):
     """A corridor along y between two walls, with a bidirectional flow of humans."""
 
     kind: ClassVar[str] = "corridor"
@@ -381,30 +414,10 @@ class Corridor(Layout):
         y = end * g.uniform(half - self.end_zone, half - margin)
         return np.array([x, y])
 
-    def place(
-        self,
-        rng: np.random.Generator,
-        radii: np.ndarray,
-        fixed: np.ndarray,
-        fixed_r: np.ndarray,
-        walls: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Half the crowd starts at each end (even humans at the top) and heads for the other."""
-
-        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
-            end = 1.0 if i % 2 == 0 else -1.0
-            return self._zone_point(g, end), self._zone_point(g, -end)
-
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
-
     def walls(self) -> np.ndarray:
         """The two long walls."""
         w, h = self.width / 2, self.length / 2
         return np.array([[-w, -h, -w, h], [w, -h, w, h]])
-
-    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
-        """A point in the far end zone."""
-        return self._zone_point(rng, -1.0 if position[1] > 0 else 1.0)
 
     def extent(self) -> float:
         """Half the length plus a margin."""
@@ -412,7 +425,7 @@ class Corridor(Layout):
 
 
 @dataclasses.dataclass(frozen=True)
-class Bottleneck(Layout):
+class Bottleneck(TwoZones):
     """A wall across the scene at y = 0 with a door; humans cross it both ways."""
 
     kind: ClassVar[str] = "bottleneck"
@@ -437,30 +450,10 @@ class Bottleneck(Layout):
             ]
         )
 
-    def place(
-        self,
-        rng: np.random.Generator,
-        radii: np.ndarray,
-        fixed: np.ndarray,
-        fixed_r: np.ndarray,
-        walls: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Half the crowd starts on each side (even humans above) and heads for the other."""
-
-        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
-            side = 1.0 if i % 2 == 0 else -1.0
-            return self._zone_point(g, side), self._zone_point(g, -side)
-
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
-
     def walls(self) -> np.ndarray:
         """The wall in two pieces either side of the door."""
         d, w = self.door_width / 2, self.wall_length / 2
         return np.array([[-w, 0.0, -d, 0.0], [d, 0.0, w, 0.0]])
-
-    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
-        """A point on the other side of the wall."""
-        return self._zone_point(rng, -1.0 if position[1] > 0 else 1.0)
 
     def extent(self) -> float:
         """Half the wall plus a margin."""
