@@ -226,3 +226,21 @@ def test_onnx_matches_torch(tiny_checkpoint, tmp_path):
             np.testing.assert_allclose(a_onnx, a_torch.numpy(), atol=1e-5, rtol=1e-4)
             np.testing.assert_allclose(h_onnx, h_torch.numpy(), atol=1e-5, rtol=1e-4)
     assert math.isfinite(float(np.abs(a_onnx).sum()))
+
+
+def test_bad_checkpoint_files_are_one_clear_error(tmp_path):
+    import torch
+
+    from crowdbench.config import ConfigError
+    from planners.intention_gru.model import load_policy
+
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"not a checkpoint")
+    with pytest.raises(ConfigError, match="not a readable torch checkpoint"):
+        load_policy(garbage)
+    other = tmp_path / "other.pt"
+    torch.save({"x": torch.zeros(1)}, other)
+    with pytest.raises(ConfigError, match="not an IntentionGRU policy checkpoint"):
+        load_policy(other)
+    with pytest.raises(FileNotFoundError, match="no such IntentionGRU checkpoint"):
+        load_policy(tmp_path / "absent.pt")

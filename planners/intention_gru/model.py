@@ -353,19 +353,27 @@ def load_policy(path: str | Path) -> tuple[IntentionGRUPolicy, dict[str, Any]]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such IntentionGRU checkpoint")
-    blob = torch.load(path, map_location="cpu", weights_only=True)
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is the same user error
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(f"{path}: not a readable torch checkpoint ({first})") from None
     if not isinstance(blob, dict) or blob.get("kind") != "intention_gru":
-        raise ValueError(
+        raise ConfigError(
             f"{path}: not an IntentionGRU policy checkpoint (a training checkpoint? export it "
             "with crowdbench.training.train.export_checkpoint)"
         )
     if blob.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(
+        raise ConfigError(
             f"{path}: checkpoint format {blob.get('format')}, expected {CHECKPOINT_FORMAT}"
         )
     cfg = build(ModelConfig, blob["model_config"], str(path))
     policy = IntentionGRUPolicy(cfg)
-    policy.load_state_dict(blob["state_dict"])
+    try:
+        policy.load_state_dict(blob["state_dict"])
+    except (RuntimeError, KeyError, TypeError) as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise ConfigError(f"{path}: weights do not fit the model config ({first})") from None
     policy.eval()
     return policy, dict(blob.get("meta", {}))
 
