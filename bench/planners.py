@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from crowdbench.observation import observe  # noqa: E402
+from crowdbench.observation import observe, observe_batch  # noqa: E402
 from crowdbench.planner import Planner, preferred_velocity  # noqa: E402
 
 DT = 0.25  # s, control period
@@ -62,8 +62,8 @@ def run_planner(planner: Planner, worlds: list[World], steps: int) -> tuple[floa
 
     ``history`` holds the stacked positions (m) and velocities (m/s) after each step.
 
-    Observation building (one :func:`observe` per world, then stacking) and ``act`` plus the
-    integration ``p += v * dt`` are timed separately.
+    Observation building (:func:`observe` for one world, :func:`observe_batch` for many) and
+    ``act`` plus the integration ``p += v * dt`` are timed separately.
     """
     sensing = planner.sensing()
     w, n = len(worlds), worlds[0].position.shape[0]
@@ -74,28 +74,25 @@ def run_planner(planner: Planner, worlds: list[World], steps: int) -> tuple[floa
     observers = np.arange(n)
     sensing_range = np.full(n, sensing.range, dtype=np.float32)
     dt = np.float32(DT)
+    goals = np.stack([wd.goal for wd in worlds])
+    v_max = np.stack([wd.v_max for wd in worlds])
+    radii = np.stack([wd.radius for wd in worlds])
+    headings = np.zeros((w, n), dtype=np.float32)
     t_obs = t_act = 0.0
     history = []
     for _ in range(steps):
         t0 = time.perf_counter()
-        per_world = [
-            observe(
-                pos[i],
-                vel[i],
-                wd.goal,
-                wd.v_max,
-                heading,
-                wd.radius,
-                observers,
-                sensing_range,
-                sensing.max_neighbors,
-            )
-            for i, wd in enumerate(worlds)
-        ]
         if w == 1:
-            obs = per_world[0]
-        else:
-            obs = {k: np.concatenate([o[k] for o in per_world]) for k in per_world[0]}
+            wd = worlds[0]
+            obs = observe(
+                pos[0], vel[0], wd.goal, wd.v_max, heading, wd.radius,
+                observers, sensing_range, sensing.max_neighbors,
+            )  # fmt: skip
+        else:  # every world in one compiled call, as the training VecEnv does
+            obs = observe_batch(
+                pos, vel, goals, v_max, headings, radii,
+                observers, sensing_range, sensing.max_neighbors,
+            )  # fmt: skip
         t1 = time.perf_counter()
         out = planner.act(obs)
         vel = out.reshape(w, n, 2)
@@ -197,8 +194,8 @@ def bench_orca() -> bool:
             f"{best_rvo / best_act:>10.1f}x  {'yes' if same else 'NO'}"
         )
     print(
-        "observe: observe() per world + stacking; act: ORCA.act + integration; ours = both;"
-        " ratio = pyrvo / ours"
+        "observe: observe() for one world, observe_batch() for 64; act: ORCA.act + integration;"
+        " ours = both; ratio = pyrvo / ours"
     )
     return all_same
 
