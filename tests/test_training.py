@@ -230,3 +230,24 @@ def test_ppo_shares_the_trunk_and_uses_spec_optimizer(tmp_path):
     assert len(calls) <= 8 + 1 + 5 * 2 * 4
     changed = [k for k, v in alg.actor.trunk.state_dict().items() if not torch.equal(v, trunk[k])]
     assert changed
+
+
+def test_a_run_can_start_from_another_runs_weights(tmp_path):
+    from crowdbench.training.train import CHECKPOINT, train
+
+    first = tmp_path / "first"
+    train(_tiny_config(tmp_path), first)
+    source = torch.load(first / CHECKPOINT, weights_only=True)
+    second = tmp_path / "second"
+    config = _tiny_config(tmp_path, total_steps=32, init_from=str(first / CHECKPOINT))
+    path = train(config, second)
+    info = json.loads(path.with_suffix(".json").read_text())
+    assert info["init_from"] == str(first / CHECKPOINT) and info["init_steps"] == 64
+    assert info["steps"] == 32  # its own steps only; the warm start's are recorded apart
+    rows = [json.loads(line) for line in (second / "progress.jsonl").read_text().splitlines()]
+    assert rows[0]["iteration"] == 0
+    # after one iteration at lr 1e-3 the weights are near the source's, not a fresh init
+    after = torch.load(second / CHECKPOINT, weights_only=True)["actor_state_dict"]
+    name = next(k for k in after if k.endswith("weight"))
+    fresh_gap = (after[name] - source["actor_state_dict"][name]).abs().max()
+    assert fresh_gap < 0.05

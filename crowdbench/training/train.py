@@ -106,6 +106,11 @@ class TrainConfig:
         doc="torch intra-op threads (0: torch's default; 2 collapse when a core is busy)",
     )
     ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
+    init_from: str | None = param(
+        None,
+        doc="start from the actor and critic weights of another run's training checkpoint "
+        "(its checkpoints/last.pt); its steps are recorded, not counted in total_steps",
+    )
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -302,6 +307,8 @@ def train(
     if resume and ckpt.exists():
         runner.load(ckpt)
         print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
+    elif cfg.init_from is not None:
+        warm_start(runner, Path(cfg.init_from), out)
     batch = cfg.num_envs * cfg.ppo.num_steps_per_env
     iterations = max(1, math.ceil(cfg.total_steps / batch))
     log = ProgressLog(out / PROGRESS, runner.iterations_done)
@@ -331,6 +338,23 @@ def train(
     return export_run(runner, env, cfg, out, log)
 
 
+def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
+    """Copy the actor and critic weights of ``source`` (a training checkpoint) into ``runner``.
+
+    The optimizer, counters and episodes start afresh; where the weights came from (and after
+    how many steps) is written to ``OUT/init_from.json`` and into the exported metadata.
+    """
+    if not source.is_file():
+        raise ConfigError(f"init_from: {source}: no such training checkpoint")
+    state = torch.load(source, weights_only=True, map_location="cpu")
+    runner.alg.load(state, {"actor": True, "critic": True}, True)
+    runner.alg.actor.reset()
+    runner.alg.critic.reset()
+    origin = {"init_from": str(source), "init_steps": int(state.get("env_steps", 0))}
+    (out / "init_from.json").write_text(json.dumps(origin) + "\n")
+    print(f"initialised from {source} ({origin['init_steps']} steps)")
+
+
 def export_run(
     runner: CrowdRunner, env: CrowdVecEnv, cfg: TrainConfig, out: Path, log: ProgressLog
 ) -> Path:
@@ -348,6 +372,8 @@ def export_run(
         "iterations": runner.iterations_done,
         "wall_time": round(runner.wall_time, 1),
     }
+    if (out / "init_from.json").exists():  # a warm start: say from what
+        meta.update(json.loads((out / "init_from.json").read_text()))
     actor = runner.alg.get_policy()
     path = save_policy(actor.to_policy(), out / f"{cfg.name}.pt", meta)  # type: ignore[operator]
     info = {
