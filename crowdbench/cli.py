@@ -113,6 +113,11 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", help="run folder (default: runs/train/<config name>)")
     tr.add_argument("--steps", type=_positive, help="total environment steps (overrides config)")
 
+    ex = sub.add_parser("export", help="write a trained policy for use outside Python")
+    ex.add_argument("checkpoint", help="policy checkpoint (.pt) written by crowdbench train")
+    ex.add_argument("--onnx", action="store_true", required=True, help="write ONNX")
+    ex.add_argument("--out", help="output file (default: CHECKPOINT with .onnx)")
+
     add_render_parser(sub)
     add_plot_training_parser(sub)
     return p
@@ -261,6 +266,14 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return 1 if problems else 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from crowdbench.training.export import export_onnx
+
+    out = args.out or str(Path(args.checkpoint).with_suffix(".onnx"))
+    print(f"wrote {export_onnx(args.checkpoint, out)}")
+    return 0
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from crowdbench.training.train import train
 
@@ -279,6 +292,7 @@ COMMANDS = {
     "render": cmd_render,
     "plot-training": cmd_plot_training,
     "train": _cmd_train,
+    "export": _cmd_export,
 }
 
 

@@ -57,7 +57,20 @@ def test_bad_yaml_through_the_cli_names_file_and_key(tmp_path, capsys):
     assert str(bad) in err and "humans[0].radius" in err
 
 
-@pytest.mark.parametrize("command", ["run", "leaderboard", "planners", "scenarios", "train"])
+@pytest.mark.parametrize(
+    "command",
+    [
+        "run",
+        "leaderboard",
+        "planners",
+        "scenarios",
+        "train",
+        "verify",
+        "export",
+        "render",
+        "plot-training",
+    ],
+)
 def test_every_command_has_help(command):
     out = _cli(command, "--help")
     assert out.returncode == 0 and "usage: crowdbench" in out.stdout

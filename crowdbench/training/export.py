@@ -20,10 +20,7 @@ out ``h_out``             (N, H)         GRU state for the next step
 
 from __future__ import annotations
 
-import argparse
-import sys
 import warnings
-from collections.abc import Sequence
 from pathlib import Path
 
 import torch
@@ -76,17 +73,3 @@ def export_onnx(checkpoint: str | Path, out_path: str | Path) -> Path:
     return out_path
 
 
-def main_export(argv: Sequence[str] | None = None) -> int:
-    """``crowdbench export CHECKPOINT --onnx [--out FILE]``; exit status."""
-    parser = argparse.ArgumentParser(prog="crowdbench export", description=export_onnx.__doc__)
-    parser.add_argument("checkpoint", help="policy checkpoint (.pt) written by training")
-    parser.add_argument("--onnx", action="store_true", required=True, help="write ONNX")
-    parser.add_argument("--out", help="output file (default: CHECKPOINT with .onnx)")
-    args = parser.parse_args(argv)
-    out = args.out or str(Path(args.checkpoint).with_suffix(".onnx"))
-    print(export_onnx(args.checkpoint, out))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main_export())
