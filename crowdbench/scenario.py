@@ -158,10 +158,12 @@ class RewardSpec:
     discomfort_offset: float = param(-0.1, doc="penalty at d = 0")
     discomfort_slope: float = param(0.5, unit="1/m", doc="penalty slope: offset + slope * d")
     progress: float = param(
-        0.1,
+        1.0,
         unit="1/m",
-        doc="(choice) c of the progress term c (dist_{t-1} - dist_t): 0.8 over the 8 m run, "
-        "less than the goal's +1, so that reaching the goal safely outweighs rushing at it",
+        doc="(choice) c of the progress term c (dist_{t-1} - dist_t): 8 over the 8 m run. It "
+        "must outweigh the curvature term that PPO's exploration noise alone triggers "
+        "(measured: -0.08 a step at std 0.9 m/s, -4 an episode): with c = 0.1, _Traj "
+        "learned to end every episode by colliding",
     )
     w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
     curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")

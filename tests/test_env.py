@@ -176,7 +176,7 @@ def test_rewards_follow_spec_section_5():
     env.reset(seed=0)
     _, rew, _, _, info = env.step({"robot_0": np.array([0.0, 1.0])})
     terms = info["robot_0"]["reward_terms"]
-    assert np.isclose(terms["progress"], 0.025)  # 1 m/s toward the goal for 0.25 s, c = 0.1
+    assert np.isclose(terms["progress"], 0.25)  # 1 m/s toward the goal for 0.25 s, c = 1
     assert np.isclose(rew["robot_0"], terms["total"])
 
 

@@ -94,11 +94,11 @@ def test_reward_terms_by_hand():
     t = reward_terms(spec, d, collided, reached, prev, now, None)
     np.testing.assert_allclose(t["event"], [-0.25, 0.0, 0.0, 1.0])
     np.testing.assert_allclose(t["discomfort"], [0.0, -0.1 + 0.1 / 2, 0.0, 0.0])
-    # progress c (dist_prev - dist_now) with c = 0.1 1/m
-    np.testing.assert_allclose(t["progress"], [0.01, -0.01, 0.025, 0.02])
+    # progress c (dist_prev - dist_now) with c = 1 1/m
+    np.testing.assert_allclose(t["progress"], [0.1, -0.1, 0.25, 0.2])
     np.testing.assert_allclose(t["curvature"], 0.0)
-    # total: -0.25 + 0.01; -0.05 - 0.01; 0.025; 1 + 0.02
-    np.testing.assert_allclose(t["total"], [-0.24, -0.06, 0.025, 1.02])
+    # total: -0.25 + 0.1; -0.05 - 0.1; 0.25; 1 + 0.2
+    np.testing.assert_allclose(t["total"], [-0.15, -0.15, 0.25, 1.2])
 
 
 def test_curvature_penalty_on_a_zig_zag_by_hand():
