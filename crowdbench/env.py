@@ -5,7 +5,10 @@ human is driven by the planner its scenario assigns). ``controlled="all"`` expos
 a list of names exposes just those. Agents are ``robot_0..`` then ``human_0..``.
 
 * Observation: a ``Dict`` of float32 Boxes (see :mod:`crowdbench.observation`).
-* Action: a desired velocity ``(vx, vy)`` in m/s, world frame, clipped to the agent's ``v_max``.
+* Action: a desired velocity ``(vx, vy)`` in m/s, world frame, clipped to the agent's ``v_max``;
+  for a robot with ``kinematics: unicycle``, ``(v, omega)``: forward speed (m/s, >= 0) and turn
+  rate (rad/s, at most ``max_turn_rate``). A planner driving a unicycle robot still answers
+  with a velocity: the robot turns toward it as fast as it may and moves along its heading.
 * Reward: robots get SPEC section 5's reward (``scenario.reward``); humans get 0.
 * A robot terminates on reaching its goal or on collision and leaves the world; everyone is
   truncated at the time limit; when every robot is done, the humans are truncated too.
@@ -91,16 +94,25 @@ class CrowdEnv(ParallelEnv):
         self._obs_spaces = {
             n: self.sim.shapes[self._index[n]].space() for n in self.possible_agents
         }
-        self._act_spaces = {
-            n: gymnasium.spaces.Box(
-                -np.float32(self._v_bound(n)), np.float32(self._v_bound(n)), (2,), np.float32
-            )
-            for n in self.possible_agents
-        }
+        self._act_spaces = {n: self._action_box(n) for n in self.possible_agents}
         self._seed = 0 if seed is None else int(seed)
         self._episode = -1
         self.agents: list[str] = []
         self._figure: Any = None
+
+    def _unicycle(self, name: str) -> bool:
+        i = self._index[name]
+        return i < self.scenario.n_robots and self.scenario.robots[i].kinematics == "unicycle"
+
+    def _action_box(self, name: str) -> gymnasium.spaces.Box:
+        """``(vx, vy)`` in m/s; for a unicycle robot ``(v, omega)`` in m/s and rad/s."""
+        v = np.float32(self._v_bound(name))
+        if self._unicycle(name):
+            w = np.float32(self.scenario.robots[self._index[name]].max_turn_rate)
+            return gymnasium.spaces.Box(
+                np.array([0, -w], np.float32), np.array([v, w], np.float32), (2,), np.float32
+            )
+        return gymnasium.spaces.Box(-v, v, (2,), np.float32)
 
     def _v_bound(self, name: str) -> float:
         i = self._index[name]
@@ -163,7 +175,15 @@ class CrowdEnv(ParallelEnv):
                 raise ValueError(
                     f"action of {name!r} must be 2 finite numbers, got {actions[name]!r}"
                 )
-            desired[self._index[name]] = a
+            i = self._index[name]
+            if self._unicycle(name):  # (v, omega): forward along the heading after the turn
+                robot = self.scenario.robots[i]
+                turn = float(np.clip(a[1], -robot.max_turn_rate, robot.max_turn_rate))
+                theta = self.sim.headings[i] + turn * self.sim.dt
+                a = float(np.clip(a[0], 0.0, robot.v_max)) * np.array(
+                    [np.cos(theta), np.sin(theta)]
+                )
+            desired[i] = a
         res = self.sim.step(desired)
         self._obs = self.sim.observations()
         live = list(self.agents)

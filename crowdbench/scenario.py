@@ -18,7 +18,7 @@ import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import yaml
@@ -84,6 +84,14 @@ class RobotSpec:
     max_obstacles: int = param(16, ge=0, le=1000, doc="wall segments given, nearest first")
     planner: str | PlannerRef | None = param(
         None, doc="planner that drives it; null: the planner under test / the user"
+    )
+    kinematics: Literal["holonomic", "unicycle"] = param(
+        "holonomic",
+        doc="holonomic: any velocity at once (SPEC default); unicycle: moves along its "
+        "heading, which turns at most max_turn_rate",
+    )
+    max_turn_rate: float = param(
+        math.pi, unit="rad/s", gt=0.0, le=100.0, doc="unicycle: largest turn rate"
     )
 
     def __post_init__(self) -> None:

@@ -133,6 +133,12 @@ class CrowdSim:
                 self.shapes[r] = ObservationShape(g.max_neighbors, g.max_obstacles, self.extent)
         self._all_rows = np.arange(self.n_agents)
         self._robot_rows = np.arange(self.n_robots)
+        self._unicycle = np.array(
+            [i for i, r in enumerate(scenario.robots) if r.kinematics == "unicycle"], dtype=np.int64
+        )
+        self._turn_step = np.array(
+            [scenario.robots[i].max_turn_rate * self.dt for i in self._unicycle]
+        )
         # a group's rows as a slice when they are consecutive (robots first, then each crowd
         # group in order: always, in practice), so that its observation is a view, not a copy
         self._selectors = [_selector(g.rows) for g in self.groups]
@@ -420,6 +426,27 @@ def step_many(sims: Sequence[CrowdSim], actions: np.ndarray | None = None) -> li
     return _step_sims(sims, desired)
 
 
+def _unicycle(vel: np.ndarray, headings: np.ndarray, ref: CrowdSim) -> np.ndarray:
+    """Turn unicycle robots' desired velocities into motion along their heading (in place).
+
+    A unicycle turns toward the desired direction by at most ``max_turn_rate * dt`` and moves
+    along its new heading at the desired speed times ``cos`` of the turn still missing (never
+    backwards). Returns the new headings ``(B, U)`` (rad).
+    """
+    rows = ref._unicycle
+    v = vel[:, rows]
+    speed = np.hypot(v[..., 0], v[..., 1])
+    theta = headings[:, rows]
+    error = np.angle(np.exp(1j * (np.arctan2(v[..., 1], v[..., 0]) - theta)))  # wrapped
+    turn = np.clip(error, -ref._turn_step, ref._turn_step)
+    turn = np.where(speed > 1e-9, turn, 0.0)
+    new = theta + turn
+    forward = speed * np.maximum(np.cos(error - turn), 0.0)
+    vel[:, rows, 0] = forward * np.cos(new)
+    vel[:, rows, 1] = forward * np.sin(new)
+    return np.angle(np.exp(1j * new))
+
+
 def _step_sims(sims: Sequence[CrowdSim], desired: np.ndarray) -> list[StepResult]:
     """Step sim ``b`` with desired velocities ``desired[b]`` ``(A, 2)`` (m/s), for every ``b``.
 
@@ -442,6 +469,8 @@ def _step_sims(sims: Sequence[CrowdSim], desired: np.ndarray) -> list[StepResult
     # v = v_des min(1, v_max / max(|v_des|, 1e-12)), |v_des| in the dtype it was given
     if not _clip_speed(desired, _stack([sim.v_max for sim in sims]), tiny, vel):
         raise ValueError("desired velocities must be finite")
+    if ref._unicycle.size:
+        turned = _unicycle(vel, _stack([sim.headings for sim in sims]), ref)
     was_active = ~_stack([sim.robot_done for sim in sims])
     trajs = []
     for b, sim in enumerate(sims):
@@ -476,6 +505,8 @@ def _step_sims(sims: Sequence[CrowdSim], desired: np.ndarray) -> list[StepResult
     v = _stack([sim.world.velocities for sim in sims])
     # the heading follows the velocity while |v| > 1e-6 m/s
     headings = _headings(v, np.arctan2(v[..., 1], v[..., 0]), _stack([s.headings for s in sims]))
+    if ref._unicycle.size:  # a unicycle's heading is its own, whatever contacts do to it
+        headings[:, ref._unicycle] = turned
     arrived, n_arrived = _arrived(goals, positions, radii, n_r)
     # each world's rows of the batch arrays (views), then its bookkeeping
     per_world = zip(

@@ -185,3 +185,40 @@ def test_render_rgb_array():
     env.reset(seed=0)
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_unicycle_robot_turns_at_most_its_turn_rate():
+    spec = with_humans("low_density").replace(
+        humans=[{"count": 0}],
+        robots=[
+            {
+                "start": [0.0, -4.0],
+                "goal": [0.0, 4.0],
+                "kinematics": "unicycle",
+                "max_turn_rate": 1.0,
+            }
+        ],
+    )
+    env = crowdbench.parallel_env(spec)
+    env.reset(seed=0)
+    assert env.action_space("robot_0").low.tolist() == [0.0, -1.0]
+    heading0 = env.sim.headings[0]  # faces its goal: +y
+    assert np.isclose(heading0, np.pi / 2)
+    env.step({"robot_0": np.array([1.0, 5.0])})  # asks 5 rad/s, gets 1
+    assert np.isclose(env.sim.headings[0], np.pi / 2 + 0.25)
+    moved = env.sim.positions[0] - np.array([0.0, -4.0])
+    assert np.isclose(np.linalg.norm(moved), 0.25)
+    assert np.isclose(np.arctan2(moved[1], moved[0]), np.pi / 2 + 0.25)
+    parallel_api_test(crowdbench.parallel_env(spec), num_cycles=40)
+    # a planner's velocity command: the robot turns toward it, never sideways at once
+    sim = crowdbench.parallel_env(spec, controlled=[], robot_planner=_Sideways()).sim
+    sim.reset(0, 0)
+    sim.step(sim.planned(sim.observations()))
+    assert np.isclose(sim.headings[0], np.pi / 2 - 0.25)  # asked for 0 rad (east)
+    step = sim.positions[0] - np.array([0.0, -4.0])
+    assert np.isclose(np.linalg.norm(step), 0.25 * np.cos(np.pi / 2 - 0.25))
+
+
+class _Sideways(crowdbench.Planner):
+    def act(self, obs):
+        return np.tile([1.0, 0.0], (len(obs["position"]), 1))
