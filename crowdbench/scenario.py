@@ -268,11 +268,12 @@ def _rejection(
     starts: list[np.ndarray] = []
     goals: list[np.ndarray] = []
     for i, r in enumerate(radii):
+        # what the candidates are checked against changes per human, not per try
+        s_pts = np.array(starts + list(fixed)).reshape(-1, 2)
+        g_pts = np.array(goals + list(fixed)).reshape(-1, 2)
+        rr = np.concatenate([radii[:i], fixed_r])
         for _ in range(tries):
             s, g = draw(rng, i)
-            s_pts = np.array(starts + list(fixed)).reshape(-1, 2)
-            g_pts = np.array(goals + list(fixed)).reshape(-1, 2)
-            rr = np.concatenate([radii[:i], fixed_r])
             if (
                 _clear(s, r, s_pts, rr, gap)
                 and _clear(g, r, g_pts, rr, gap)
