@@ -8,6 +8,11 @@ planner: intention_gru
 scenario: high_density
 model: cpu                 # planners/configs/intention_gru_cpu.yaml (~78k parameters)
 reward: {}
+# Curriculum: start from the low-density IntentionGRU's weights. From scratch at high density
+# PPO settled within 1.5e5 steps on rushing toward the goal and colliding (the -0.25 of a
+# collision is small next to the progress made first) and stayed there: success 1 % and
+# collision 99 % after 1.04e6 steps. The source and its steps are recorded in the JSON.
+init_from: runs/train/intention_gru_low/checkpoints/last.pt
 seed: 0                    # torch: initial weights and action samples
 env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9
 num_envs: 16               # SPEC 6. Measured (bench/train.py): 64 envs x 2 mini-batches is
