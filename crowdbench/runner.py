@@ -34,9 +34,9 @@ from typing import Any
 import numpy as np
 
 import crowdbench
-from crowdbench.config import ConfigError
+from crowdbench.config import ConfigError, build
 from crowdbench.planner import Planner
-from crowdbench.registry import make_planner
+from crowdbench.registry import make_planner, resolve
 from crowdbench.scenario import PlannerRef, Scenario, from_dict
 from crowdbench.sim import CrowdSim, PlannerError
 
@@ -231,6 +231,8 @@ def _init_worker(
     timeout: float | None = PLANNER_TIMEOUT,
 ) -> None:
     faulthandler.disable()  # a plugin that crashes its worker is reported by the parent
+    if "torch" in sys.modules:  # one thread per worker: the workers already fill the cores
+        sys.modules["torch"].set_num_threads(1)
     _WORKER["code"] = code
     _WORKER["timeout"] = timeout
     _WORKER["running"] = running
@@ -357,7 +359,10 @@ def run_suite(
     if len(set(labels)) != len(labels):
         raise ValueError(f"a planner is listed twice: {labels}")
     for c in choices:
-        c.build()  # fail now, in the parent, on an unknown planner or a bad parameter
+        # fail now, in the parent, on an unknown planner or a bad parameter, without building
+        # it: a learned planner would start torch's thread pool here, and a pool of forked
+        # workers then deadlocks in it
+        build(resolve(c.name).Params, dict(c.params), f"planner {c.label}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / RESULTS_NAME

@@ -207,6 +207,11 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     )
     records = read_results(results)
     assert len(records) == 2 and {r["training"] for r in records} == {"low_density"}
+    # forked workers run the torch planner too (the parent never builds it: no deadlock)
+    results = run_suite(
+        spec, [name], tmp_path / "eval2", seeds=1, episodes=4, workers=2, progress=False
+    )
+    assert len(read_results(results)) == 4
 
 
 def test_ppo_shares_the_trunk_and_uses_spec_optimizer(tmp_path):
