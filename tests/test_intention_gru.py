@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from conftest import TINY_MODEL as TINY
 from rsl_rl.utils import split_and_pad_trajectories
 from tensordict import TensorDict
 
@@ -22,20 +23,6 @@ from planners.intention_gru.model import (
     policy_inputs,
     robot_features,
     save_policy,
-)
-
-TINY = dict(
-    name="tiny",
-    edge_hidden=8,
-    attn_dim=8,
-    attn_heads=2,
-    spatial_dim=8,
-    robot_dim=8,
-    rh_attn_dim=4,
-    gru_embed=4,
-    gru_hidden=8,
-    gru_output=8,
-    head_hidden=8,
 )
 
 

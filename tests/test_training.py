@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from conftest import TINY_MODEL as TINY
 
 import crowdbench
 from crowdbench.config import ConfigError
@@ -16,20 +17,6 @@ from crowdbench.reward import curvature_change, reward_terms
 from crowdbench.scenario import RewardSpec, resolve_scenario
 from crowdbench.sim import CrowdSim
 from crowdbench.training.vec_env import CrowdVecEnv
-
-TINY = dict(
-    name="tiny",
-    edge_hidden=8,
-    attn_dim=8,
-    attn_heads=2,
-    spatial_dim=8,
-    robot_dim=8,
-    rh_attn_dim=4,
-    gru_embed=4,
-    gru_hidden=8,
-    gru_output=8,
-    head_hidden=8,
-)
 
 
 def _robot_actions(steps: int, seed: int) -> np.ndarray:
