@@ -40,14 +40,25 @@ demo: $(STAMP)
 BASELINES := --planner orca --planner orca_full --planner sfm --planner linear
 SUITES := low_density high_density square_crossing corridor bottleneck obstacle_field \
 	multi_robot randomized_humans
+# the learned baselines whose checkpoints ship (planners/checkpoints/NAME_DENSITY.pt), each
+# tested on both densities (SPEC section 6: train low / test high measures generalisation)
+CHECKPOINTS := $(sort $(wildcard planners/checkpoints/*.pt))
+LEARNED := $(foreach f,$(CHECKPOINTS),--planner \
+	$(shell b=$$(basename $(f) .pt); echo "$${b%_*}:density=$${b##*_}"))
+# the figure: ORCA, SFM and each learned planner (its high-density policy where it ships)
+FIGURE := --planner orca --planner sfm $(foreach p,intention_gru intention_gru_traj,\
+	$(if $(filter %/$(p)_high.pt,$(CHECKPOINTS)),--planner '$(p)(density=high)',\
+	$(if $(filter %/$(p)_low.pt,$(CHECKPOINTS)),--planner '$(p)(density=low)')))
 leaderboards: $(STAMP)
 	for s in $(SUITES); do \
-		$(BIN)/crowdbench run scenarios/$$s.yaml $(BASELINES) --out runs/leaderboards/$$s || exit 1; \
+		case $$s in low_density|high_density) extra="$(LEARNED)";; *) extra="";; esac; \
+		$(BIN)/crowdbench run scenarios/$$s.yaml $(BASELINES) $$extra \
+			--out runs/leaderboards/$$s || exit 1; \
 	done
 	$(BIN)/crowdbench run scenarios/orca_sweep.yaml --out runs/leaderboards/orca_sweep
 	$(BIN)/crowdbench leaderboard runs/leaderboards --out leaderboards --quiet
-	$(BIN)/crowdbench render runs/leaderboards/high_density --episode 0:7 --planner orca \
-		--planner orca_full --planner sfm --planner linear --out leaderboards/high_density_episode.png
+	$(BIN)/crowdbench render runs/leaderboards/high_density --episode 0:7 $(FIGURE) \
+		--out leaderboards/high_density_episode.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check crowdbench planners tests bench

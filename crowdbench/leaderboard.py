@@ -2,9 +2,11 @@
 
 A row is a (planner, training scenario) pair. Its metrics (SPEC section 3) and scores
 (section 4) are computed per seed, then reported as the mean over seeds with the standard
-deviation; rows are ranked by mean composite ``F`` and the best value of every column is
-marked. The layout follows the published table: method, composite, the five scores, then the
-metrics with units.
+deviation; rows are ranked by mean composite ``F`` (the rank the CSV and the HTML page show)
+and the best value of every column is marked. The layout follows the published table: rows
+grouped by training scenario (none for the model-based planners, then low density, then high
+density), ranked by ``F`` within a group; method, what it was trained on (suite, model config,
+steps), composite, the five scores, then the metrics with units.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from crowdbench.runner import RESULTS_NAME, ResultsError, load_manifest, read_re
 from crowdbench.scoring import Summary, aggregate, score
 
 RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")
+# the order of the training groups: untrained planners, then by crowd density; others after
+TRAINING_ORDER = (None, "low_density", "high_density")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,11 +70,32 @@ class Row:
     n_episodes: int
     stats: dict[str, Summary]
     errors: int
+    training_run: dict[str, Any] | None = None
+    rank: int = 0  # by mean F over the whole board, 1 first (SPEC section 4)
 
     @property
     def name(self) -> str:
         """Display name."""
         return self.planner
+
+    @property
+    def trained_on(self) -> str:
+        """``-``, or the training suite with the model config and steps that made the policy."""
+        if self.training is None:
+            return "-"
+        run = self.training_run or {}
+        if not run:
+            return self.training
+        text = f"{self.training} ({run.get('model', '?')}, {run.get('steps', 0) / 1e6:.2f}M steps"
+        if run.get("init_steps"):
+            text += f" + {run['init_steps'] / 1e6:.2f}M warm start"
+        return text + ")"
+
+    def group_key(self) -> tuple[int, str]:
+        """Where this row's training group comes in the published layout."""
+        if self.training in TRAINING_ORDER:
+            return TRAINING_ORDER.index(self.training), ""
+        return len(TRAINING_ORDER), str(self.training)
 
     def mean(self, key: str) -> float:
         """Mean over seeds of ``key``."""
@@ -141,6 +166,9 @@ def build_boards(
         tau_s = float(defn["scoring"]["tau_S"])
         rows = _rows(recs, tau_s, suite)
         rows.sort(key=lambda row: (-_nan_low(row.mean("F")), row.planner))
+        for rank, row in enumerate(rows, start=1):
+            row.rank = rank
+        rows.sort(key=lambda row: (row.group_key(), row.rank))
         boards.append(Board(suite, hashes[-1], defn.get("description", ""), tau_s, rows, commits))
     return boards
 
@@ -162,6 +190,16 @@ def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
         per_seed = []
         n_eps = 0
         errors = 0
+        runs = {
+            json.dumps(e.get("training_run"), sort_keys=True)
+            for eps in seeds.values()
+            for e in eps.values()
+        }
+        if len(runs) > 1:
+            raise ResultsError(
+                f"suite {suite}: {planner}: results mix {len(runs)} checkpoints "
+                f"({', '.join(sorted(runs))}); rerun them with one"
+            )
         for _seed, eps in sorted(seeds.items()):
             try:
                 episodes = [
@@ -174,7 +212,10 @@ def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
             errors += sum(e.outcome == "planner_error" for e in episodes)
             m = compute_metrics(episodes)
             per_seed.append({**m, **score(m, tau_S=tau_s, T_star=m["T_star"])})
-        rows.append(Row(planner, training, len(seeds), n_eps, aggregate(per_seed), errors))
+        run = json.loads(runs.pop())
+        rows.append(
+            Row(planner, training, len(seeds), n_eps, aggregate(per_seed), errors, run or None)
+        )
     return rows
 
 
@@ -225,7 +266,7 @@ def to_markdown(boards: Sequence[Board]) -> str:
                 if best is not None and math.isclose(r.mean(c.key), best, rel_tol=1e-12):
                     text = f"**{text}**"
                 cells.append(text)
-            out.write(f"| {r.planner} | {r.training or '-'} | " + " | ".join(cells) + " |\n")
+            out.write(f"| {r.planner} | {r.trained_on} | " + " | ".join(cells) + " |\n")
         out.write("\n")
     return out.getvalue()
 
@@ -235,13 +276,17 @@ def to_csv(boards: Sequence[Board]) -> str:
     out = io.StringIO()
     keys = [c.key for c in COLUMNS]
     writer = csv.writer(out)
-    head = ["suite", "rank", "planner", "training", "n_seeds", "n_episodes"]
+    head = ["suite", "rank", "planner", "training", "training_model", "training_steps"]
+    head += ["training_init_steps", "n_seeds", "n_episodes"]
     for k in keys:
         head += [f"{k}_mean", f"{k}_std", f"{k}_ci95"]
     writer.writerow(head)
     for b in boards:
-        for rank, r in enumerate(b.rows, start=1):
-            line: list[Any] = [b.suite, rank, r.planner, r.training or "", r.n_seeds, r.n_episodes]
+        for r in b.rows:
+            run = r.training_run or {}
+            line: list[Any] = [b.suite, r.rank, r.planner, r.training or ""]
+            line += [run.get("model", ""), run.get("steps", ""), run.get("init_steps", "")]
+            line += [r.n_seeds, r.n_episodes]
             for k in keys:
                 s = r.stats.get(k, Summary(math.nan, math.nan, math.nan))
                 line += [_num(s.mean), _num(s.std), _num(s.ci95)]
@@ -267,10 +312,10 @@ def to_html(boards: Sequence[Board], title: str = "crowdbench leaderboard", extr
         parts.append("<th>Trained on</th>")
         parts += [f"<th>{html.escape(c.header)}</th>" for c in cols]
         parts.append("</tr></thead><tbody>")
-        for rank, r in enumerate(b.rows, start=1):
+        for r in b.rows:
             parts.append(
-                f"<tr><td data-v='{rank}'>{rank}</td><td>{html.escape(r.planner)}</td>"
-                f"<td>{html.escape(r.training or '-')}</td>"
+                f"<tr><td data-v='{r.rank}'>{r.rank}</td><td>{html.escape(r.planner)}</td>"
+                f"<td>{html.escape(r.trained_on)}</td>"
             )
             for c in cols:
                 s = r.stats.get(c.key)
@@ -344,6 +389,8 @@ def write(boards: Sequence[Board], out: str | Path, extra_html: str = "") -> lis
                             {
                                 "planner": r.planner,
                                 "training": r.training,
+                                "training_run": r.training_run,
+                                "rank": r.rank,
                                 "n_seeds": r.n_seeds,
                                 "n_episodes": r.n_episodes,
                                 **{k: s._asdict() for k, s in r.stats.items()},

@@ -182,6 +182,7 @@ def episode_record(
             {
                 **_record_head(scenario, choice, planner.params_dict(), code, seed, k, r),
                 "training": getattr(planner, "training_scenario", None),
+                "training_run": getattr(planner, "training_run", None),
                 "outcome": outcome,
                 "reason": reason,
                 "time": float(sim.robot_time[r]) if reason is None else sim.time,

@@ -86,3 +86,38 @@ def test_html_page_is_self_contained_and_sortable(tmp_path):
     page = lb.to_html(boards)
     assert "<script>" in page and "http" not in page.replace("http-equiv", "")
     assert "addEventListener('click'" in page
+
+
+def test_rows_are_grouped_by_training_scenario_and_keep_their_rank(tmp_path):
+    """Published layout: untrained planners, then low-, then high-density policies."""
+    recs = []
+    runs = {
+        "low": {"model": "cpu", "steps": 10_000_000, "init_steps": 0},
+        "high": {"model": "cpu", "steps": 10_000_000, "init_steps": 1_595_040},
+    }
+    for k in range(10):
+        recs.append(_rec("orca", 0, k, "collision" if k < 5 else "success"))
+        for density, failures in (("low", 1), ("high", 0)):
+            r = _rec(f"gru(density={density})", 0, k, "collision" if k < failures else "success")
+            recs.append({**r, "training": f"{density}_density", "training_run": runs[density]})
+    board = lb.build_boards(recs, _manifest(tmp_path))[0]
+    assert [r.planner for r in board.rows] == ["orca", "gru(density=low)", "gru(density=high)"]
+    assert [r.rank for r in board.rows] == [3, 2, 1]  # rank stays the rank by F (SPEC 4)
+    md = lb.to_markdown([board])
+    assert "| gru(density=high) | high_density (cpu, 10.00M steps + 1.60M warm start) |" in md
+    assert "| gru(density=low) | low_density (cpu, 10.00M steps) |" in md
+    table = list(csv.DictReader(io.StringIO(lb.to_csv([board]))))
+    assert [(t["rank"], t["training_model"], t["training_steps"]) for t in table] == [
+        ("3", "", ""), ("2", "cpu", "10000000"), ("1", "cpu", "10000000")
+    ]
+
+
+def test_rows_mixing_checkpoints_are_refused(tmp_path):
+    one = {"model": "cpu", "steps": 100, "init_steps": 0}
+    recs = [
+        {**_rec("gru", 0, 0, "success"), "training": "low_density", "training_run": one},
+        {**_rec("gru", 0, 1, "success"), "training": "low_density",
+         "training_run": {**one, "steps": 200}},
+    ]
+    with pytest.raises(ResultsError, match="mix 2 checkpoints"):
+        lb.build_boards(recs, _manifest(tmp_path))

@@ -194,6 +194,8 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     )
     records = read_results(results)
     assert len(records) == 2 and {r["training"] for r in records} == {"low_density"}
+    # ... and the model config and steps that made it, for the leaderboard's "Trained on"
+    assert records[0]["training_run"] == {"model": "tiny", "steps": 96, "init_steps": 0}
     # forked workers run the torch planner too (the parent never builds it: no deadlock)
     results = run_suite(
         spec, [name], tmp_path / "eval2", seeds=1, episodes=4, workers=2, progress=False

@@ -11,7 +11,8 @@ it was trained.
 As a planner it drives any number of robots in one batch (one forward pass a step), keeps each
 row's GRU state between steps, and forgets it in :meth:`IntentionGRU.reset` and
 :meth:`IntentionGRU.reset_agents`. ``training_scenario`` names the suite its checkpoint was
-trained on, for the leaderboard's grouping.
+trained on, for the leaderboard's grouping, and ``training_run`` the model config and the steps
+(those of a warm start apart) that made it, for the leaderboard's "Trained on" column.
 """
 
 from __future__ import annotations
@@ -71,6 +72,11 @@ class IntentionGRU(Planner):
         self.training_scenario: str = str(
             self.meta.get("training_scenario", f"{p.density}_density")
         )
+        self.training_run: dict[str, Any] = {
+            "model": self.policy.cfg.name,
+            "steps": int(self.meta.get("steps", 0)),
+            "init_steps": int(self.meta.get("init_steps", 0)),
+        }
         self.hidden = torch.zeros(0, self.policy.cfg.gru_hidden)
         self._generator = torch.Generator().manual_seed(p.seed)
 
