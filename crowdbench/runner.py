@@ -51,9 +51,18 @@ class ResultsError(ValueError):
     """A results file is unreadable, torn beyond the last line, or mixes definitions."""
 
 
-def code_version() -> dict[str, str]:
-    """The package version and, where the code is a git checkout, its commit (``+dirty``)."""
-    root = Path(__file__).resolve().parent.parent
+# the paths of the checkout whose uncommitted changes make a results file "+dirty"
+RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
+
+
+def code_version(root: Path | None = None) -> dict[str, str]:
+    """The package version and, where the code is a git checkout, its commit.
+
+    ``+dirty`` marks uncommitted changes to what makes results: the package, the planners (and
+    their checkpoints), the suites and the pinned dependencies (:data:`RESULT_SOURCES`). Other
+    tracked files (training logs being written, README, tests) do not change an episode.
+    """
+    root = root or Path(__file__).resolve().parent.parent
     commit = "unknown"
     try:
         out = subprocess.run(
@@ -62,7 +71,8 @@ def code_version() -> dict[str, str]:
         if out.returncode == 0:
             commit = out.stdout.strip()
             dirty = subprocess.run(
-                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--"]
+                + list(RESULT_SOURCES),
                 capture_output=True,
                 text=True,
                 timeout=5,

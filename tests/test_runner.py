@@ -189,3 +189,24 @@ def test_suite_sweeps_expand_to_one_planner_per_setting():
     ]
     # the list of planners is not part of the scene: same hash as without it
     assert spec.digest() == spec.replace(planners=[]).digest()
+
+
+def test_only_changes_to_what_makes_results_mark_the_code_dirty(tmp_path):
+    """Training logs written during a run do not make its results '+dirty'; a planner edit does."""
+    from crowdbench.runner import code_version
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    (tmp_path / "planners").mkdir()
+    (tmp_path / "planners" / "p.py").write_text("x = 1\n")
+    (tmp_path / "progress.jsonl").write_text("{}\n")
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    clean = code_version(tmp_path)["commit"]
+    assert len(clean) == 40 and not clean.endswith("+dirty")
+    (tmp_path / "progress.jsonl").write_text("{}\n{}\n")
+    assert code_version(tmp_path)["commit"] == clean
+    (tmp_path / "planners" / "p.py").write_text("x = 2\n")
+    assert code_version(tmp_path)["commit"] == clean + "+dirty"
