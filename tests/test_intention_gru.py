@@ -231,3 +231,38 @@ def test_bad_checkpoint_files_are_one_clear_error(tmp_path):
         load_policy(other)
     with pytest.raises(FileNotFoundError, match="no such IntentionGRU checkpoint"):
         load_policy(tmp_path / "absent.pt")
+
+
+SHIPPED = sorted(IntentionGRU.shipped_checkpoint("low").parent.glob("*.pt"))
+
+
+def test_at_least_one_checkpoint_ships():
+    assert SHIPPED, "planners/checkpoints/ holds no trained policy"
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_shipped_checkpoint_meets_its_budget_and_reaches_goals(path, tmp_path):
+    """Each shipped policy: its provenance, the issue's 1e7-step budget, and its own suite solved.
+
+    The policy is deterministic and episode ``k`` of seed ``s`` is a pure function of
+    ``(s, k)``, so these episodes are reproducible: a change to the env that breaks a shipped
+    policy shows here.
+    """
+    import json
+
+    from crowdbench.runner import read_results, run_suite
+    from crowdbench.scenario import resolve_scenario
+
+    info = json.loads(path.with_suffix(".json").read_text())
+    name, density = path.stem.rsplit("_", 1)
+    assert info["planner"] == name and info["training_scenario"] == f"{density}_density"
+    assert info["steps"] >= 10_000_000 and info["wall_time"] > 0
+    assert info["machine"]["cpu_count"] >= 1 and info["config"]["model"] == "cpu"
+    assert path.with_name(f"{path.stem}_curves.png").stat().st_size > 0
+    planner = f"{name}:density={density}"
+    suite = resolve_scenario(f"{density}_density")
+    results = run_suite(suite, [planner], tmp_path, seeds=1, episodes=6, workers=1, progress=False)
+    outcomes = [r["outcome"] for r in read_results(results)]
+    # measured over 10 x 500 episodes at low density: 99.8 % (base) and 89.1 % (_traj) success;
+    # high density is far harder for every planner (the best baseline succeeds in 15 %)
+    assert outcomes.count("success") >= (5 if density == "low" else 1), outcomes
