@@ -8,13 +8,15 @@ planner: intention_gru_traj
 scenario: high_density
 model: cpu                 # planners/configs/intention_gru_cpu.yaml (~78k parameters)
 reward: {w_smooth: 0.2}
-# Curriculum, as for IntentionGRU at high density: start from the low-density
-# IntentionGRU_Traj's final weights (launch it once that run has finished). From scratch, the
+# Warm start from the high-density IntentionGRU (launch it once that run succeeds in some
+# episodes; its steps are recorded in the exported JSON). Measured: from scratch, the
 # curvature penalty of a random policy's jerky steps (-0.2 a step) outweighs the -0.25 of a
-# collision, and PPO settles on colliding at once (measured: collision rate 0.98 after 7e5
-# steps); from scratch at high density even the base reward settles on rushing and colliding.
-# The source checkpoint and its steps are recorded in the exported JSON.
-init_from: runs/train/intention_gru_traj_low/checkpoints/last.pt
+# collision, and PPO settles on colliding at once (collision rate 0.98 after 7e5 steps);
+# started from the final low-density IntentionGRU_Traj, success rose to 19 % by 4.3e5 steps,
+# then collapsed to rushing and colliding (success 1 %, collision 99 %, return up from 3.2 to
+# 4.5 by 1.5e6 steps): a crash after some progress pays almost as much as a detour that the
+# curvature term taxes.
+init_from: runs/train/intention_gru_high/checkpoints/last.pt
 seed: 0                    # torch: initial weights and action samples
 env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9
 num_envs: 16               # SPEC 6. Measured (bench/train.py): 64 envs x 2 mini-batches is
