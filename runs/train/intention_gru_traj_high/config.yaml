@@ -1,0 +1,32 @@
+name: intention_gru_traj_high
+planner: intention_gru_traj
+scenario: high_density
+model: cpu
+reward:
+  w_smooth: 0.2
+seed: 0
+env_seed: 1000
+num_envs: 16
+total_steps: 10000000
+share_trunk: true
+checkpoint_minutes: 5.0
+print_every: 50
+torch_threads: 1
+ppo:
+  learning_rate: 4.0e-05
+  optimizer: rmsprop
+  rmsprop_alpha: 0.99
+  optimizer_eps: 1.0e-05
+  gamma: 0.99
+  lam: 0.95
+  max_grad_norm: 0.5
+  num_steps_per_env: 30
+  num_learning_epochs: 5
+  num_mini_batches: 2
+  clip_param: 0.2
+  value_loss_coef: 0.5
+  entropy_coef: 0.0
+  use_clipped_value_loss: true
+  schedule: fixed
+  desired_kl: 0.01
+init_from: runs/train/intention_gru_high/checkpoints/last.pt
