@@ -20,6 +20,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
+import numba as nb
 import numpy as np
 import yaml
 
@@ -231,23 +232,31 @@ class Layout:
         raise NotImplementedError
 
 
-def _clear(p: np.ndarray, r: float, pts: np.ndarray, radii: np.ndarray, gap: float) -> bool:
-    if len(pts) == 0:
-        return True
-    return bool(np.all(np.hypot(*(pts - p).T) >= radii + r + gap))
+@nb.njit(cache=True)
+def _placement_clear(
+    s, g, r, starts, goals, n_placed, radii, fixed, fixed_r, gap, walls
+):  # pragma: no cover - compiled
+    """Whether a human of radius ``r`` may start at ``s`` and head for ``g``.
 
-
-def _wall_clear(p: np.ndarray, r: float, walls: np.ndarray, gap: float) -> bool:
-    """Whether a disc at ``p`` keeps ``gap`` from every wall segment."""
-    if len(walls) == 0:
-        return True
-    a, b = walls[:, :2], walls[:, 2:]
-    e = b - a
-    t = np.clip(
-        np.einsum("ij,ij->i", p - a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-12), 0, 1
-    )
-    d = np.hypot(*(p - (a + t[:, None] * e)).T)
-    return bool(np.all(d >= r + gap))
+    Each of ``s`` and ``g`` keeps ``gap`` (m) of free space from the first ``n_placed`` starts
+    (goals) placed before, from every robot start and goal in ``fixed``, and from every wall
+    segment. One compiled pass: a reset places a whole crowd this way, a few tries a human.
+    """
+    for p, placed in ((s, starts), (g, goals)):
+        for j in range(n_placed):
+            if not math.hypot(placed[j, 0] - p[0], placed[j, 1] - p[1]) >= radii[j] + r + gap:
+                return False
+        for j in range(fixed.shape[0]):
+            if not math.hypot(fixed[j, 0] - p[0], fixed[j, 1] - p[1]) >= fixed_r[j] + r + gap:
+                return False
+        for j in range(walls.shape[0]):
+            ax, ay = walls[j, 0], walls[j, 1]
+            ex, ey = walls[j, 2] - ax, walls[j, 3] - ay
+            t = ((p[0] - ax) * ex + (p[1] - ay) * ey) / max(ex * ex + ey * ey, 1e-12)
+            t = min(max(t, 0.0), 1.0)
+            if not math.hypot(p[0] - (ax + t * ex), p[1] - (ay + t * ey)) >= r + gap:
+                return False
+    return True
 
 
 def _rejection(
@@ -265,30 +274,25 @@ def _rejection(
 
     Too close: to a start or goal placed before, to a robot's start or goal, or to a wall.
     """
-    starts: list[np.ndarray] = []
-    goals: list[np.ndarray] = []
-    for i, r in enumerate(radii):
-        # what the candidates are checked against changes per human, not per try
-        s_pts = np.array(starts + list(fixed)).reshape(-1, 2)
-        g_pts = np.array(goals + list(fixed)).reshape(-1, 2)
-        rr = np.concatenate([radii[:i], fixed_r])
+    n = len(radii)
+    starts, goals = np.zeros((n, 2)), np.zeros((n, 2))
+    radii = np.asarray(radii, dtype=float)
+    fixed = np.ascontiguousarray(fixed, dtype=float).reshape(-1, 2)
+    fixed_r = np.asarray(fixed_r, dtype=float)
+    walls = np.ascontiguousarray(walls, dtype=float).reshape(-1, 4)
+    for i in range(n):
+        r = float(radii[i])
         for _ in range(tries):
             s, g = draw(rng, i)
-            if (
-                _clear(s, r, s_pts, rr, gap)
-                and _clear(g, r, g_pts, rr, gap)
-                and _wall_clear(s, r, walls, gap)
-                and _wall_clear(g, r, walls, gap)
-            ):
-                starts.append(s)
-                goals.append(g)
+            if _placement_clear(s, g, r, starts, goals, i, radii, fixed, fixed_r, gap, walls):
+                starts[i], goals[i] = s, g
                 break
         else:
             raise ConfigError(
-                f"layout {what}: could not place human {i} of {len(radii)} without overlap "
+                f"layout {what}: could not place human {i} of {n} without overlap "
                 f"after {tries} tries: too many humans for the space"
             )
-    return np.array(starts).reshape(-1, 2), np.array(goals).reshape(-1, 2)
+    return starts, goals
 
 
 @dataclasses.dataclass(frozen=True)

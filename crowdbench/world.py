@@ -78,7 +78,10 @@ class World:
         self._last_desired = np.zeros((n_agents, 2))
 
     def _build_space(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
-        """A fresh space: nothing (cached contacts, warm-start impulses) survives an episode."""
+        """A fresh space: nothing (cached contacts, warm-start impulses) survives an episode.
+
+        Shapes keep pymunk's defaults of zero friction and zero elasticity (tested).
+        """
         self.space = pymunk.Space()
         self.space.collision_slop = COLLISION_SLOP
         self.space.iterations = 20
@@ -87,18 +90,20 @@ class World:
         for i in range(self.n_agents):
             body = pymunk.Body(float(self.masses[i]), float("inf"))
             body.position = (float(positions[i, 0]), float(positions[i, 1]))
-            shape = pymunk.Circle(body, float(radii[i]))
-            shape.friction = 0.0
-            shape.elasticity = 0.0
-            self.space.add(body, shape)
             self.bodies.append(body)
-            self.shapes.append(shape)
+            self.shapes.append(pymunk.Circle(body, float(radii[i])))
         half = self.spec.wall_thickness / 2
-        for x1, y1, x2, y2 in segments:
-            seg = pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)
-            seg.friction = 0.0
-            seg.elasticity = 0.0
-            self.space.add(seg)
+        walls = [
+            pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)
+            for x1, y1, x2, y2 in segments
+        ]
+        # bodies, then the discs in agent order, then the walls: the order fixes pymunk's
+        # shape ids and so the order in which it solves contacts
+        self.space.add(*self.bodies, *self.shapes, *walls)
+        # every mass is positive and finite (config-checked), which is all pymunk's
+        # ``Space.step`` checks in Python before its C step: :meth:`step` calls that directly
+        self.space._bodies_to_check.clear()
+        self._cp_space = self.space._space
         self.segments = np.array(segments, dtype=float).reshape(-1, 4)
 
     def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
@@ -162,13 +167,16 @@ class World:
             vel,
         )
         self._write_first()
-        step, read, write_force, h = self.space.step, self._read, self._write_force, self.substep
+        # pymunk's ``Space.step`` minus its Python bookkeeping for adds, removes and callbacks
+        # made during a step, of which the world makes none
+        step, space = lib.cpSpaceStep, self._cp_space
+        read, write_force, h = self._read, self._write_force, self.substep
         records, slot, cols, masses = read.records, self._slot, self._read_cols, self.masses
         force_col, force_records = self._force_col, write_force.records
         for s in range(1, n + 1):
             if s > 1:
                 write_force()
-            step(h)
+            step(space, h)
             read()
             _end_substep(
                 records, slot, cols, vel, masses, h, s, force_col, force_records, traj, current

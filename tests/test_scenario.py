@@ -80,6 +80,34 @@ def test_shipped_suites_load_and_generate(name):
     assert (d >= ep.radii[:, None] + ep.radii[None]).all()
 
 
+def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
+    a, b = seg[:2], seg[2:]
+    e = b - a
+    t = np.clip(np.dot(p - a, e) / max(np.dot(e, e), 1e-12), 0.0, 1.0)
+    return float(np.hypot(*(p - (a + t * e))))
+
+
+@pytest.mark.parametrize("name", ["high_density", "corridor", "bottleneck", "obstacle_field"])
+def test_humans_start_and_goal_keep_the_layout_gap(name):
+    """Every human start (and goal) keeps ``gap`` from the others, the robots' ends and walls."""
+    spec = resolve_scenario(name)
+    gap, n_r = spec.layout.gap, spec.n_robots
+    for k in range(15):
+        ep = spec.episode(2, k)
+        fixed = np.concatenate([ep.positions[:n_r], ep.goals[:n_r]])
+        fixed_r = np.concatenate([ep.radii[:n_r], ep.radii[:n_r]])
+        radii = ep.radii[n_r:]
+        for pts in (ep.positions[n_r:], ep.goals[n_r:]):
+            others = np.concatenate([pts, fixed])
+            others_r = np.concatenate([radii, fixed_r])
+            d = np.hypot(*(pts[:, None] - others[None]).transpose(2, 0, 1))
+            d[np.arange(len(pts)), np.arange(len(pts))] = np.inf
+            assert (d >= radii[:, None] + others_r[None] + gap).all(), (name, k)
+            for p, r in zip(pts, radii, strict=True):
+                for seg in ep.segments:
+                    assert _point_segment_distance(p, seg) >= r + gap, (name, k)
+
+
 def test_published_suites_match_spec():
     low, high = resolve_scenario("low_density"), resolve_scenario("high_density")
     for spec, n, radius, tau in ((low, 5, 4.0, 0.05), (high, 20, 6.0, 0.1)):

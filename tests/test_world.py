@@ -147,3 +147,12 @@ def test_swept_distances_batch_is_swept_distances_world_by_world():
             goals[b],
         )  # fmt: skip
         np.testing.assert_array_equal(got[:, b], np.stack(want))
+
+
+def test_contacts_are_frictionless_and_inelastic():
+    """The world relies on pymunk's default friction and elasticity of zero for every shape."""
+    world = World(WorldSpec(), 2, np.array([True, False]))
+    world.reset(np.array([[0.0, 0.0], [2.0, 0.0]]), np.full(2, 0.3), np.array([[0, 1, 2, 1.0]]))
+    shapes = list(world.space.shapes)
+    assert len(shapes) == 3
+    assert all(s.friction == 0.0 and s.elasticity == 0.0 for s in shapes)
