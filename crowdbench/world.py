@@ -64,6 +64,9 @@ class World:
         self.substep = spec.dt / spec.substeps
         self.masses = np.where(is_robot, spec.robot_mass, spec.human_mass).astype(float)
         self.segments = np.zeros((0, 4))
+        self.shapes = [pymunk.Circle(None, 0.3) for _ in range(n_agents)]
+        self.bodies: list[pymunk.Body] = []
+        self.space = pymunk.Space()
         self._build_space(np.zeros((n_agents, 2)), np.full(n_agents, 0.3), self.segments)
         self._id_buf = pb.Buffer()
         read = pb.get_body_layout(_READ)
@@ -80,18 +83,26 @@ class World:
     def _build_space(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
         """A fresh space: nothing (cached contacts, warm-start impulses) survives an episode.
 
-        Shapes keep pymunk's defaults of zero friction and zero elasticity (tested).
+        Each episode gets new bodies (a body keeps the bias velocity of its last contact, which
+        pymunk cannot clear) in a new space; the discs' shapes, which cost most to make, are made
+        once and move from the last episode's space to the new bodies. Shapes keep pymunk's
+        defaults of zero friction and zero elasticity (tested).
         """
-        self.space = pymunk.Space()
-        self.space.collision_slop = COLLISION_SLOP
-        self.space.iterations = 20
-        self.bodies: list[pymunk.Body] = []
-        self.shapes: list[pymunk.Circle] = []
+        if self.bodies:
+            self.space.remove(*self.shapes, *self.bodies)
+        self.bodies = []
         for i in range(self.n_agents):
             body = pymunk.Body(float(self.masses[i]), float("inf"))
             body.position = (float(positions[i, 0]), float(positions[i, 1]))
             self.bodies.append(body)
-            self.shapes.append(pymunk.Circle(body, float(radii[i])))
+            shape = self.shapes[i]
+            shape.body = body
+            shape.unsafe_set_radius(float(radii[i]))
+            if shape.filter != _COLLIDE:  # taken out of the last episode
+                shape.filter = _COLLIDE
+        self.space = pymunk.Space()
+        self.space.collision_slop = COLLISION_SLOP
+        self.space.iterations = 20
         half = self.spec.wall_thickness / 2
         walls = [
             pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)

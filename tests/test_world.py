@@ -156,3 +156,26 @@ def test_contacts_are_frictionless_and_inelastic():
     shapes = list(world.space.shapes)
     assert len(shapes) == 3
     assert all(s.friction == 0.0 and s.elasticity == 0.0 for s in shapes)
+
+
+def test_an_episode_does_not_depend_on_the_episodes_before():
+    """A reset world plays an episode exactly as a new one, after contacts and a deactivation.
+
+    Discs are packed against a wall so the last episode ends mid-contact: a reused body would
+    carry its bias velocity into the next episode (it did, in a version that reused them).
+    """
+    n = 12
+    rng = np.random.default_rng(0)
+    first, second = rng.uniform(-2, 2, (n, 2)), rng.uniform(-2, 2, (n, 2))
+    desired = rng.uniform(-1, 1, (20, n, 2))
+    wall = np.array([[-3.0, 0.0, 3.0, 0.0]])
+
+    def play(world: World, start: np.ndarray) -> np.ndarray:
+        world.reset(start, np.full(n, 0.3), wall)
+        return np.array([world.step(d) for d in desired])
+
+    fresh = play(World(WorldSpec(), n, np.zeros(n, dtype=bool)), second)
+    reused = World(WorldSpec(), n, np.zeros(n, dtype=bool))
+    play(reused, first)
+    reused.deactivate(3)
+    np.testing.assert_array_equal(play(reused, second), fresh)
