@@ -41,7 +41,13 @@ ITERATIONS = {"cpu": 3, "published": 1}
 
 
 def measure(
-    model: str, scenario: str, num_envs: int, iterations: int, threads: int, mini_batches: int = 2
+    model: str,
+    scenario: str,
+    num_envs: int,
+    iterations: int,
+    threads: int,
+    mini_batches: int = 2,
+    update_threads: int = 0,
 ) -> dict[str, float]:
     """Time PPO with the env and the network-only replay of the same rollouts."""
     cfg = TrainConfig(
@@ -51,6 +57,7 @@ def measure(
         num_envs=num_envs,
         print_every=0,
         torch_threads=threads,
+        update_threads=update_threads,
         ppo=PPOConfig(num_mini_batches=mini_batches),
     )
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
@@ -125,11 +132,15 @@ def main() -> None:
     parser.add_argument("--scenario", default="high_density")
     parser.add_argument("--iterations", type=int, help="timed iterations (default per size)")
     parser.add_argument("--threads", type=int, default=1, help="torch threads (configs: 1)")
+    parser.add_argument(
+        "--update-threads", type=int, default=0, help="torch threads of the update (0: --threads)"
+    )
     parser.add_argument("--mini-batches", type=int, default=2, help="PPO mini-batches (SPEC: 2)")
     parser.add_argument("--profile", action="store_true", help="cProfile the env alone")
     args = parser.parse_args()
     print(
-        f"{args.scenario}, torch threads {args.threads}, {args.mini_batches} mini-batches; "
+        f"{args.scenario}, torch threads {args.threads}"
+        f" (update: {args.update_threads or args.threads}), {args.mini_batches} mini-batches; "
         "env-steps/s: PPO with the env | network only on recorded observations"
     )
     header = (
@@ -141,7 +152,9 @@ def main() -> None:
     for model in args.models.split(","):
         for n in (int(e) for e in args.envs.split(",")):
             its = args.iterations or ITERATIONS.get(model, 2)
-            r = measure(model, args.scenario, n, its, args.threads, args.mini_batches)
+            r = measure(
+                model, args.scenario, n, its, args.threads, args.mini_batches, args.update_threads
+            )
             print(
                 f"{model:>10} {n:>5} {r['ppo']:>8.0f} {r['ceiling']:>8.0f} {r['ratio']:>6.2f}"
                 f" {100 * r['env_share']:>5.0f}% | {'':>11}{r['ppo_cpu']:>6.0f}"

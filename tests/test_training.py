@@ -245,3 +245,23 @@ def test_a_run_can_start_from_another_runs_weights(tmp_path):
     name = next(k for k in after if k.endswith("weight"))
     fresh_gap = (after[name] - source["actor_state_dict"][name]).abs().max()
     assert fresh_gap < 0.05
+
+
+def test_update_threads_apply_to_the_update_alone(tmp_path, monkeypatch):
+    from rsl_rl.algorithms import PPO
+
+    from crowdbench.training.train import load_config, make_runner
+
+    cfg = load_config(_tiny_config(tmp_path, total_steps=32, torch_threads=1, update_threads=2))
+    runner, _ = make_runner(cfg, None)
+    seen = []
+    update = PPO.update
+
+    def spy(alg):
+        seen.append(torch.get_num_threads())
+        return update(alg)
+
+    monkeypatch.setattr(PPO, "update", spy)  # rsl-rl's update, which CrowdPPO wraps
+    runner.learn(1)
+    assert seen == [2]
+    assert torch.get_num_threads() == 1  # the rollout's setting, restored

@@ -261,15 +261,35 @@ class CrowdPPO(PPO):
         storage: RolloutStorage,
         optimizer: str = "rmsprop",
         optimizer_cfg: dict[str, Any] | None = None,
+        update_threads: int = 0,
         **kwargs: Any,
     ) -> None:
-        """``optimizer_cfg``: keyword arguments of the torch optimizer besides ``lr``."""
+        """``optimizer_cfg``: keyword arguments of the torch optimizer besides ``lr``.
+
+        ``update_threads``: torch intra-op threads for :meth:`update` only (0: as the rollout).
+        """
         super().__init__(actor, critic, storage, optimizer=optimizer, **kwargs)
+        self.update_threads = update_threads
         if optimizer_cfg:
             params = list(self.optimizer.param_groups[0]["params"])  # type: ignore[has-type]
             self.optimizer = resolve_optimizer(optimizer)(  # type: ignore[operator]
                 params, lr=self.learning_rate, **optimizer_cfg
             )
+
+    def update(self) -> dict[str, float]:
+        """PPO's update, on :attr:`update_threads` torch threads where set.
+
+        The rollout's forwards are small (one step of the envs) and run best on one thread;
+        the update's mini-batches are large enough to use a second core while the env is idle.
+        """
+        if not self.update_threads:
+            return super().update()  # type: ignore[no-any-return]
+        rollout_threads = torch.get_num_threads()
+        torch.set_num_threads(self.update_threads)
+        try:
+            return super().update()  # type: ignore[no-any-return]
+        finally:
+            torch.set_num_threads(rollout_threads)
 
     @staticmethod
     def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> CrowdPPO:

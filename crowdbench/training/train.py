@@ -105,6 +105,12 @@ class TrainConfig:
         ge=0,
         doc="torch intra-op threads (0: torch's default; 2 collapse when a core is busy)",
     )
+    update_threads: int = param(
+        0,
+        ge=0,
+        doc="torch threads for the PPO update alone (0: torch_threads); 2 use both cores of "
+        "an otherwise idle 2-core machine while the env waits",
+    )
     ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
     init_from: str | None = param(
         None,
@@ -154,6 +160,7 @@ def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
             "class_name": "crowdbench.training.rsl:CrowdPPO",
             "optimizer": p.optimizer,
             "optimizer_cfg": optimizer_cfg,
+            "update_threads": cfg.update_threads,
             "learning_rate": p.learning_rate,
             "gamma": p.gamma,
             "lam": p.lam,
