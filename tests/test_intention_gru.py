@@ -261,8 +261,12 @@ def test_shipped_checkpoint_meets_its_budget_and_reaches_goals(path, tmp_path):
     assert path.with_name(f"{path.stem}_curves.png").stat().st_size > 0
     planner = f"{name}:density={density}"
     suite = resolve_scenario(f"{density}_density")
-    results = run_suite(suite, [planner], tmp_path, seeds=1, episodes=6, workers=1, progress=False)
+    # low density: both policies succeed in about 90-100 % of episodes, so 5 of 6; high density
+    # is far harder for every planner (the best baseline succeeds in about 15 %, the policies
+    # trained there in 18 % or less of their training episodes), so at least 1 of 20
+    episodes, least = (6, 5) if density == "low" else (20, 1)
+    results = run_suite(
+        suite, [planner], tmp_path, seeds=1, episodes=episodes, workers=1, progress=False
+    )
     outcomes = [r["outcome"] for r in read_results(results)]
-    # measured over 10 x 500 episodes at low density: 99.8 % (base) and 89.1 % (_traj) success;
-    # high density is far harder for every planner (the best baseline succeeds in 15 %)
-    assert outcomes.count("success") >= (5 if density == "low" else 1), outcomes
+    assert outcomes.count("success") >= least, outcomes

@@ -24,6 +24,7 @@ num_envs: 16               # SPEC 6. Measured (bench/train.py): 64 envs x 2 mini
                            # 64 x 8 (the same updates per step) is only 2-8 % faster
 total_steps: 10000000      # CrowdNav++: 1e7 suffices for a holonomic robot (published: 2e7)
 torch_threads: 1           # 2 threads collapse when another process holds a core
+update_threads: 2          # the update alone on both cores, once this run trains alone
 checkpoint_minutes: 5
 print_every: 50
 ppo:                       # SPEC section 6 (CrowdNav++'s published values)
