@@ -22,9 +22,12 @@ env_seed: 1000             # training episodes (1000, k): never the evaluation s
 num_envs: 16               # SPEC 6. Measured (bench/train.py): 64 envs x 2 mini-batches is
                            # 1.4-1.9x faster per step but makes 4x fewer updates per step;
                            # 64 x 8 (the same updates per step) is only 2-8 % faster
-total_steps: 10000000      # CrowdNav++: 1e7 suffices for a holonomic robot (published: 2e7)
+total_steps: 20000000      # the published budget. Measured: at 1e7 steps this run had just
+                           # collapsed again (training success 10-15 % until 9.2e6 steps, then
+                           # 0.4 %, collisions 99 %; it recovered from a first collapse at 7e5),
+                           # so it goes on to 2e7 rather than ship a policy that only crashes
 torch_threads: 1           # 2 threads collapse when another process holds a core
-update_threads: 2          # the update alone on both cores, once this run trains alone
+update_threads: 1          # 2 once this run trains alone (1,200 -> 1,330 env-steps/s measured)
 checkpoint_minutes: 5
 print_every: 50
 ppo:                       # SPEC section 6 (CrowdNav++'s published values)
