@@ -27,7 +27,7 @@ total_steps: 20000000      # the published budget. Measured: at 1e7 steps this r
                            # 0.4 %, collisions 99 %; it recovered from a first collapse at 7e5),
                            # so it goes on to 2e7 rather than ship a policy that only crashes
 torch_threads: 1           # 2 threads collapse when another process holds a core
-update_threads: 1          # 2 once this run trains alone (1,200 -> 1,330 env-steps/s measured)
+update_threads: 2          # alone on the machine: 1,200 -> 1,330 env-steps/s measured (set 1 beside other jobs)
 checkpoint_minutes: 5
 print_every: 50
 ppo:                       # SPEC section 6 (CrowdNav++'s published values)
