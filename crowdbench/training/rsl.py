@@ -282,10 +282,8 @@ class CrowdPPO(PPO):
         The rollout's forwards are small (one step of the envs) and run best on one thread;
         the update's mini-batches are large enough to use a second core while the env is idle.
         """
-        if not self.update_threads:
-            return super().update()  # type: ignore[no-any-return]
         rollout_threads = torch.get_num_threads()
-        torch.set_num_threads(self.update_threads)
+        torch.set_num_threads(self.update_threads or rollout_threads)
         try:
             return super().update()  # type: ignore[no-any-return]
         finally:
