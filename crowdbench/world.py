@@ -44,7 +44,6 @@ from pymunk.batch import BodyFields
 from crowdbench.scenario import WorldSpec
 
 _NO_COLLISION = pymunk.ShapeFilter(categories=0, mask=0)
-_COLLIDE = pymunk.ShapeFilter()
 COLLISION_SLOP = 1e-3  # m: the overlap pymunk tolerates before pushing bodies apart
 
 
@@ -64,9 +63,7 @@ class World:
         self.substep = spec.dt / spec.substeps
         self.masses = np.where(is_robot, spec.robot_mass, spec.human_mass).astype(float)
         self.segments = np.zeros((0, 4))
-        self.shapes = [pymunk.Circle(None, 0.3) for _ in range(n_agents)]
-        self.bodies: list[pymunk.Body] = []
-        self.space = pymunk.Space()
+        self._native: _Native | None = None
         self._build_space(np.zeros((n_agents, 2)), np.full(n_agents, 0.3), self.segments)
         self._id_buf = pb.Buffer()
         read = pb.get_body_layout(_READ)
@@ -83,38 +80,16 @@ class World:
     def _build_space(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
         """A fresh space: nothing (cached contacts, warm-start impulses) survives an episode.
 
-        Each episode gets new bodies (a body keeps the bias velocity of its last contact, which
-        pymunk cannot clear) in a new space; the discs' shapes, which cost most to make, are made
-        once and move from the last episode's space to the new bodies. Shapes keep pymunk's
-        defaults of zero friction and zero elasticity (tested).
+        Each episode gets new bodies and shapes in a new space (a body keeps the bias velocity
+        of its last contact, which pymunk cannot clear), made straight through pymunk's C
+        library (:class:`_Native`): pymunk's Python wrappers cost most of a reset and the world
+        needs none of what they add.
         """
-        if self.bodies:
-            self.space.remove(*self.shapes, *self.bodies)
-        self.bodies = []
-        for i in range(self.n_agents):
-            body = pymunk.Body(float(self.masses[i]), float("inf"))
-            body.position = (float(positions[i, 0]), float(positions[i, 1]))
-            self.bodies.append(body)
-            shape = self.shapes[i]
-            shape.body = body
-            shape.unsafe_set_radius(float(radii[i]))
-            if shape.filter != _COLLIDE:  # taken out of the last episode
-                shape.filter = _COLLIDE
-        self.space = pymunk.Space()
-        self.space.collision_slop = COLLISION_SLOP
-        self.space.iterations = 20
+        if self._native is not None:
+            self._native.free()
         half = self.spec.wall_thickness / 2
-        walls = [
-            pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), half)
-            for x1, y1, x2, y2 in segments
-        ]
-        # bodies, then the discs in agent order, then the walls: the order fixes pymunk's
-        # shape ids and so the order in which it solves contacts
-        self.space.add(*self.bodies, *self.shapes, *walls)
-        # every mass is positive and finite (config-checked), which is all pymunk's
-        # ``Space.step`` checks in Python before its C step: :meth:`step` calls that directly
-        self.space._bodies_to_check.clear()
-        self._cp_space = self.space._space
+        self._native = _Native(self.masses, positions, radii, segments, half)
+        self._cp_space = self._native.space
         self.segments = np.array(segments, dtype=float).reshape(-1, 4)
 
     def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
@@ -133,25 +108,26 @@ class World:
     def _map_native_order(self) -> None:
         """Map pymunk.batch's body order (which includes the static body) onto agent indices."""
         self._id_buf.clear()
-        pb.get_space_bodies(self.space, BodyFields.BODY_ID, self._id_buf)
-        native_ids = np.frombuffer(self._id_buf.int_buf(), dtype=np.uintp)
-        index_of = {b.id: i for i, b in enumerate(self.bodies)}
+        _each_body(self._cp_space, BodyFields.BODY_ID, self._id_buf)
+        # a body's id is its user data: agent index + 1 (0 for the walls' static body)
+        native_ids = np.frombuffer(self._id_buf.int_buf(), dtype=np.uintp).astype(np.int64)
         self._slot = np.full(self.n_agents, -1, dtype=np.int64)  # agent -> native slot
         for slot, body_id in enumerate(native_ids.tolist()):
-            if body_id in index_of:
-                self._slot[index_of[body_id]] = slot
+            if 0 < body_id <= self.n_agents:
+                self._slot[body_id - 1] = slot
         assert (self._slot >= 0).all(), "a body is missing from the pymunk space"
         # the records the world writes and reads, in native order: velocity and force before
         # the first substep, force before the others, positions and velocities after each
         n_native = len(native_ids)
-        self._write_first = _BulkBodies(self.space, _FIRST_WRITE, n_native, write=True)
-        self._write_force = _BulkBodies(self.space, BodyFields.FORCE, n_native, write=True)
-        self._read = _BulkBodies(self.space, _READ, n_native, write=False)
+        self._write_first = _BulkBodies(self._cp_space, _FIRST_WRITE, n_native, write=True)
+        self._write_force = _BulkBodies(self._cp_space, BodyFields.FORCE, n_native, write=True)
+        self._read = _BulkBodies(self._cp_space, _READ, n_native, write=False)
 
     def deactivate(self, index: int) -> None:
         """Take agent ``index`` out of the world: it stops and nothing collides with it."""
         self.active[index] = False
-        self.shapes[index].filter = _NO_COLLISION
+        assert self._native is not None
+        lib.cpShapeSetFilter(self._native.shapes[index], _NO_COLLISION)
 
     def step(self, desired: np.ndarray) -> np.ndarray:
         """Advance one control step holding ``desired`` velocities ``(A, 2)`` (m/s).
@@ -209,14 +185,15 @@ class _BulkBodies:
 
     ``pymunk.batch.set_space_bodies`` / ``get_space_bodies`` build their cffi arguments on
     every call, and a read hands back a fresh buffer to wrap; the world makes a dozen such
-    transfers per step, so it prepares each once: the same C iteration (``cpSpaceEachBody``
-    with pymunk's batched iterators, as pymunk 7.4's ``batch.py`` calls it) over
-    :attr:`records`, a ``(bodies, stride)`` float64 array in native body order that is the
-    buffer's own storage. It has room to spare, so a read never makes pymunk reallocate it
-    (``tests/test_world.py`` checks both directions against ``pymunk.batch``).
+    transfers per step, so it prepares each once, for a C ``cpSpace *`` (:class:`_Native`):
+    the same C iteration (``cpSpaceEachBody`` with pymunk's batched iterators, as pymunk
+    7.4's ``batch.py`` calls it) over :attr:`records`, a ``(bodies, stride)`` float64 array
+    in native body order that is the buffer's own storage. It has room to spare, so a read
+    never makes pymunk reallocate it (``tests/test_world.py`` checks both directions against
+    ``pymunk.batch``).
     """
 
-    def __init__(self, space: pymunk.Space, fields: BodyFields, n_bodies: int, write: bool) -> None:
+    def __init__(self, space: ffi.CData, fields: BodyFields, n_bodies: int, write: bool) -> None:
         stride = pb.get_body_layout(fields).float_stride
         self._size = n_bodies * stride
         # pymunk grows an array when a push comes within 2 slots of its end: never, here
@@ -229,7 +206,7 @@ class _BulkBodies:
         self._data.fields = fields.value
         self._data.floatArray = self._array
         self._data.intArray = self._buffer._int_arr
-        self._space = space._space
+        self._space = space
         self._iterator = _SET if write else _GET
         self._write = write
 
@@ -239,6 +216,78 @@ class _BulkBodies:
         lib.cpSpaceEachBody(self._space, self._iterator, self._data)
         if not self._write and self._array.num != self._size:
             raise RuntimeError("pymunk returned an unexpected number of body records")
+
+
+def _each_body(space: ffi.CData, fields: BodyFields, buffer: pb.Buffer) -> None:
+    """``pymunk.batch.get_space_bodies`` for a C ``cpSpace *``: every body's ``fields``."""
+    data = ffi.new("pmBatchedData *")
+    data.fields = fields.value
+    data.floatArray = buffer._float_arr
+    data.intArray = buffer._int_arr
+    lib.cpSpaceEachBody(space, _GET, data)
+
+
+class _Native:
+    """A chipmunk space with one disc body per agent and the walls, owned through pymunk's C API.
+
+    Made as pymunk's ``Space``, ``Body``, ``Circle`` and ``Segment`` make them (``cpSpaceNew``,
+    ``cpBodyNew``, ``cpCircleShapeNew``, ...), added in the order the world always used: the
+    walls' static body (when there are walls), the discs' bodies in agent order, the discs,
+    the walls. Shape ids are handed out per space in that order, and they fix the order in
+    which chipmunk solves contacts, so a world plays exactly as it did with pymunk's wrappers
+    (``tests/test_world.py`` checks trajectories against a space built by them). A body's
+    user data is its agent index + 1, the id :meth:`World._map_native_order` reads back.
+    Shapes keep chipmunk's defaults of zero friction and zero elasticity.
+    """
+
+    def __init__(
+        self,
+        masses: np.ndarray,
+        positions: np.ndarray,
+        radii: np.ndarray,
+        segments: np.ndarray,
+        half_thickness: float,
+    ) -> None:
+        space = lib.cpSpaceNew()
+        self.space: ffi.CData | None = space
+        lib.cpSpaceSetCollisionSlop(space, COLLISION_SLOP)
+        lib.cpSpaceSetIterations(space, 20)
+        self.bodies: list[ffi.CData] = []
+        self.shapes: list[ffi.CData] = []  # the discs, in agent order
+        self.walls: list[ffi.CData] = []
+        if len(segments):
+            self.bodies.append(lib.cpBodyNewStatic())  # freed with the others
+            lib.cpSpaceAddBody(space, self.bodies[-1])
+        discs = []
+        for i, (m, (x, y)) in enumerate(zip(masses.tolist(), positions.tolist(), strict=True)):
+            body = lib.cpBodyNew(m, float("inf"))
+            lib.cpBodySetPosition(body, (x, y))
+            lib.cpBodySetUserData(body, ffi.cast("void *", i + 1))
+            lib.cpSpaceAddBody(space, body)
+            discs.append(body)
+        self.bodies.extend(discs)
+        for body, r in zip(discs, radii.tolist(), strict=True):
+            self.shapes.append(lib.cpCircleShapeNew(body, r, (0.0, 0.0)))
+            lib.cpSpaceAddShape(space, self.shapes[-1])
+        for x1, y1, x2, y2 in np.asarray(segments, dtype=float).reshape(-1, 4).tolist():
+            wall = lib.cpSegmentShapeNew(self.bodies[0], (x1, y1), (x2, y2), half_thickness)
+            self.walls.append(wall)
+            lib.cpSpaceAddShape(space, wall)
+
+    def free(self) -> None:
+        """Free the space, then its shapes and bodies (chipmunk's space teardown reads them)."""
+        if self.space is None:
+            return
+        lib.cpSpaceFree(self.space)
+        self.space = None
+        for shape in self.shapes + self.walls:
+            lib.cpShapeFree(shape)
+        for body in self.bodies:
+            lib.cpBodyFree(body)
+        self.shapes, self.walls, self.bodies = [], [], []
+
+    def __del__(self) -> None:
+        self.free()
 
 
 @nb.njit(cache=True)

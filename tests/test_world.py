@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
+import pymunk
+from pymunk._chipmunk import ffi, lib
 
 from crowdbench.scenario import WorldSpec
-from crowdbench.world import World, swept_distances
+from crowdbench.world import COLLISION_SLOP, World, swept_distances
 
 
 def _crowd_against_wall(speed: float, substeps: int, n: int = 40, steps: int = 40):
@@ -109,18 +113,19 @@ def test_bulk_transfers_match_pymunk_batch():
     world.reset(np.array([[0.0, 0.0], [1.0, 0.5], [-2.0, 1.0]]), np.full(3, 0.3), np.zeros((0, 4)))
     world.step(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 0.5]]))
     fields = BodyFields.POSITION | BodyFields.VELOCITY
+    space = SimpleNamespace(_space=world._cp_space)  # what pymunk.batch reads of a Space
     want = pb.Buffer()
-    pb.get_space_bodies(world.space, fields, want)
+    pb.get_space_bodies(space, fields, want)
     n_native = world._read.records.shape[0]  # every body pymunk.batch visits
-    read = _BulkBodies(world.space, fields, n_native, write=False)
+    read = _BulkBodies(world._cp_space, fields, n_native, write=False)
     read()
     read()  # a second read refills the same storage
     np.testing.assert_array_equal(read.records.ravel(), np.frombuffer(want.float_buf()))
-    write = _BulkBodies(world.space, BodyFields.VELOCITY, read.records.shape[0], write=True)
+    write = _BulkBodies(world._cp_space, BodyFields.VELOCITY, read.records.shape[0], write=True)
     write.records[:] = np.arange(write.records.size).reshape(write.records.shape)
     write()
     got = pb.Buffer()
-    pb.get_space_bodies(world.space, BodyFields.VELOCITY, got)
+    pb.get_space_bodies(space, BodyFields.VELOCITY, got)
     np.testing.assert_array_equal(np.frombuffer(got.float_buf()), write.records.ravel())
 
 
@@ -153,9 +158,54 @@ def test_contacts_are_frictionless_and_inelastic():
     """The world relies on pymunk's default friction and elasticity of zero for every shape."""
     world = World(WorldSpec(), 2, np.array([True, False]))
     world.reset(np.array([[0.0, 0.0], [2.0, 0.0]]), np.full(2, 0.3), np.array([[0, 1, 2, 1.0]]))
-    shapes = list(world.space.shapes)
+    shapes = world._native.shapes + world._native.walls
     assert len(shapes) == 3
-    assert all(s.friction == 0.0 and s.elasticity == 0.0 for s in shapes)
+    assert all(lib.cpShapeGetFriction(s) == 0.0 for s in shapes)
+    assert all(lib.cpShapeGetElasticity(s) == 0.0 for s in shapes)
+
+
+def test_the_c_built_space_plays_as_one_built_with_pymunks_wrappers():
+    """The world makes its space through pymunk's C API; pymunk's own objects play the same.
+
+    Twelve discs pushed into each other and into two walls, stepped in a space built with
+    ``pymunk.Space``, ``Body``, ``Circle`` and ``Segment`` (in the same order) and in the
+    world's own, give the same trajectories bit for bit.
+    """
+    n = 12
+    rng = np.random.default_rng(1)
+    start = rng.uniform(-1.5, 1.5, (n, 2))
+    radii = rng.uniform(0.25, 0.35, n)
+    walls = np.array([[-3.0, -1.0, 3.0, -1.0], [-1.0, -3.0, -1.0, 3.0]])
+    desired = rng.uniform(-1.5, 1.5, (25, n, 2))
+    is_robot = np.arange(n) < 2
+
+    own = World(WorldSpec(), n, is_robot)
+    own.reset(start, radii, walls)
+    want = np.array([own.step(d) for d in desired])
+
+    wrapped = World(WorldSpec(), n, is_robot)
+    wrapped.reset(start, radii, walls)
+    space = pymunk.Space()
+    space.collision_slop = COLLISION_SLOP
+    space.iterations = 20
+    static = space.static_body
+    segments = [pymunk.Segment(static, (x1, y1), (x2, y2), 0.05) for x1, y1, x2, y2 in walls]
+    bodies = [pymunk.Body(float(m), float("inf")) for m in wrapped.masses]
+    for body, (x, y) in zip(bodies, start.tolist(), strict=True):
+        body.position = (x, y)
+    discs = [pymunk.Circle(b, float(r)) for b, r in zip(bodies, radii, strict=True)]
+    space.add(*bodies, *discs, *segments)
+    for i, body in enumerate(bodies):  # the ids the world maps agents by, for this test only
+        lib.cpBodySetUserData(body._body, ffi.cast("void *", i + 1))
+    try:
+        wrapped._cp_space = space._space
+        wrapped._map_native_order()
+        got = np.array([wrapped.step(d) for d in desired])
+    finally:
+        for body in bodies:
+            lib.cpBodySetUserData(body._body, body._data_handle)
+    assert np.abs(np.diff(want, axis=0)).max() > 0.0  # they moved
+    np.testing.assert_array_equal(got, want)
 
 
 def test_an_episode_does_not_depend_on_the_episodes_before():
