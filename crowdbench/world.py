@@ -34,6 +34,9 @@ would miss is still a collision.
 
 from __future__ import annotations
 
+import ctypes
+from typing import Any
+
 import numba as nb
 import numpy as np
 import pymunk
@@ -90,6 +93,7 @@ class World:
         half = self.spec.wall_thickness / 2
         self._native = _Native(self.masses, positions, radii, segments, half)
         self._cp_space = self._native.space
+        self._cp_address = int(ffi.cast("uintptr_t", self._cp_space))
         self.segments = np.array(segments, dtype=float).reshape(-1, 4)
 
     def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
@@ -139,35 +143,39 @@ class World:
         traj = np.empty((n + 1, self.n_agents, 2))
         vel = np.empty((self.n_agents, 2))
         current = np.empty((self.n_agents, 2))
-        _begin_step(
+        first, force, read = self._write_first, self._write_force, self._read
+        ok = _step_kernel(
+            _CP_SPACE_STEP,
+            _CP_SPACE_EACH_BODY,
+            self._cp_address,
+            _SET_ADDRESS,
+            _GET_ADDRESS,
+            self.substep,
+            first.address,
+            first.count,
+            first.records,
+            force.address,
+            force.count,
+            force.records,
+            read.address,
+            read.count,
+            read.records,
             np.asarray(desired, dtype=float),
             self.active,
             self.positions,
             self.velocities,
             self._last_desired,
             self.masses,
-            self.substep,
             self._slot,
             self._first_cols,
-            self._write_first.records,
-            traj[0],
+            self._read_cols,
+            self._force_col,
+            traj,
             vel,
+            current,
         )
-        self._write_first()
-        # pymunk's ``Space.step`` minus its Python bookkeeping for adds, removes and callbacks
-        # made during a step, of which the world makes none
-        step, space = lib.cpSpaceStep, self._cp_space
-        read, write_force, h = self._read, self._write_force, self.substep
-        records, slot, cols, masses = read.records, self._slot, self._read_cols, self.masses
-        force_col, force_records = self._force_col, write_force.records
-        for s in range(1, n + 1):
-            if s > 1:
-                write_force()
-            step(space, h)
-            read()
-            _end_substep(
-                records, slot, cols, vel, masses, h, s, force_col, force_records, traj, current
-            )
+        if not ok:
+            raise RuntimeError("pymunk returned an unexpected number of body records")
         self.positions = traj[-1].copy()
         self.velocities = current
         self._last_desired = vel
@@ -178,6 +186,25 @@ _READ = BodyFields.POSITION | BodyFields.VELOCITY
 _FIRST_WRITE = BodyFields.VELOCITY | BodyFields.FORCE
 _GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
 _SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+_GET_ADDRESS = int(ffi.cast("uintptr_t", _GET))
+_SET_ADDRESS = int(ffi.cast("uintptr_t", _SET))
+
+
+def _c_function(name: str, restype: Any, *argtypes: Any) -> Any:
+    """The C function ``name`` of pymunk as a ctypes function, which compiled code can call.
+
+    Pointers go as ``uint64`` (same calling convention on the 64-bit platforms pymunk
+    ships); the function travels as an argument of the compiled kernel, never as a global,
+    so numba's on-disk cache holds no address of this process.
+    """
+    address = int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
+    return ctypes.CFUNCTYPE(restype, *argtypes)(address)
+
+
+_CP_SPACE_STEP = _c_function("cpSpaceStep", None, ctypes.c_uint64, ctypes.c_double)
+_CP_SPACE_EACH_BODY = _c_function(
+    "cpSpaceEachBody", None, ctypes.c_uint64, ctypes.c_uint64, ctypes.c_uint64
+)
 
 
 class _BulkBodies:
@@ -206,6 +233,11 @@ class _BulkBodies:
         self._data.fields = fields.value
         self._data.floatArray = self._array
         self._data.intArray = self._buffer._int_arr
+        # for compiled callers (:func:`_step_kernel`): the transfer's argument, and its
+        # record count (``pmFloatArray.num``, an int32 at offset 0) as a writable array
+        self.address = int(ffi.cast("uintptr_t", self._data))
+        self._count_view = ffi.buffer(self._array, ffi.sizeof("int"))
+        self.count = np.frombuffer(self._count_view, dtype=np.int32)
         self._space = space
         self._iterator = _SET if write else _GET
         self._write = write
@@ -288,6 +320,42 @@ class _Native:
 
     def __del__(self) -> None:
         self.free()
+
+
+@nb.njit(cache=True)
+def _step_kernel(
+    cp_step, each_body, space, set_it, get_it, h,
+    first, first_count, first_records, force, force_count, force_records,
+    read, read_count, read_records,
+    desired, active, positions, velocities, last_desired, masses, slot,
+    first_cols, read_cols, force_col, traj, vel, current,
+):  # fmt: skip  # pragma: no cover - compiled
+    """:meth:`World.step` in one compiled call: the transfers and pymunk's steps, in C.
+
+    ``first``, ``force`` and ``read`` are :class:`_BulkBodies` transfers (their C argument,
+    record count and records): each is the ``cpSpaceEachBody`` call its ``__call__`` makes.
+    Returns False if a read got an unexpected number of records.
+    """
+    _begin_step(
+        desired, active, positions, velocities, last_desired, masses, h, slot, first_cols,
+        first_records, traj[0], vel,
+    )  # fmt: skip
+    first_count[0] = 0  # a write pops records from the first, a read pushes from there
+    each_body(space, set_it, first)
+    for s in range(1, traj.shape[0]):
+        if s > 1:
+            force_count[0] = 0
+            each_body(space, set_it, force)
+        cp_step(space, h)
+        read_count[0] = 0
+        each_body(space, get_it, read)
+        if read_count[0] != read_records.size:
+            return False
+        _end_substep(
+            read_records, slot, read_cols, vel, masses, h, s, force_col, force_records, traj,
+            current,
+        )  # fmt: skip
+    return True
 
 
 @nb.njit(cache=True)
