@@ -232,6 +232,9 @@ class Layout:
         raise NotImplementedError
 
 
+_TRIES = 2000  # draws per human before a layout is declared too crowded
+
+
 @nb.njit(cache=True)
 def _placement_clear(
     s, g, r, starts, goals, n_placed, radii, fixed, fixed_r, gap, walls
@@ -268,7 +271,7 @@ def _rejection(
     gap: float,
     what: str,
     walls: np.ndarray,
-    tries: int = 2000,
+    tries: int = _TRIES,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Place humans one by one, redrawing any start or goal that comes too close.
 
@@ -288,11 +291,53 @@ def _rejection(
                 starts[i], goals[i] = s, g
                 break
         else:
-            raise ConfigError(
-                f"layout {what}: could not place human {i} of {n} without overlap "
-                f"after {tries} tries: too many humans for the space"
-            )
+            raise ConfigError(_crowded(what, i, n, tries))
     return starts, goals
+
+
+def _crowded(what: str, i: int, n: int, tries: int = _TRIES) -> str:
+    """The error for a crowd that does not fit: human ``i`` of ``n`` found no place."""
+    return (
+        f"layout {what}: could not place human {i} of {n} without overlap "
+        f"after {tries} tries: too many humans for the space"
+    )
+
+
+@nb.njit(cache=True)
+def _place_on_circle(
+    rng, radius, jitter, radii, fixed, fixed_r, gap, walls, tries
+):  # pragma: no cover - compiled
+    """:func:`_rejection` with :class:`CircleCrossing`'s draw, compiled: the same draws.
+
+    A start is ``radius (cos a, sin a)`` plus uniform noise in ``+-jitter / 2`` per axis, its
+    goal the antipode; numba's ``Generator`` methods draw NumPy's numbers from the same state
+    (tested). Returns the starts, the goals and the first human that found no clear place
+    in ``tries`` draws (-1: none).
+    """
+    n = radii.shape[0]
+    starts = np.zeros((n, 2))
+    goals = np.zeros((n, 2))
+    s = np.empty(2)
+    g = np.empty(2)
+    for i in range(n):
+        placed = False
+        for _ in range(tries):
+            a = rng.uniform(0.0, 2 * math.pi)
+            s[0] = radius * math.cos(a)
+            s[1] = radius * math.sin(a)
+            s[0] += rng.uniform(-jitter / 2, jitter / 2)
+            s[1] += rng.uniform(-jitter / 2, jitter / 2)
+            g[0] = -s[0]
+            g[1] = -s[1]
+            r = radii[i]
+            if _placement_clear(s, g, r, starts, goals, i, radii, fixed, fixed_r, gap, walls):
+                starts[i] = s
+                goals[i] = g
+                placed = True
+                break
+        if not placed:
+            return starts, goals, i
+    return starts, goals, -1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -314,15 +359,26 @@ class CircleCrossing(Layout):
         fixed_r: np.ndarray,
         walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Starts on the circle with noise; goals antipodal (CrowdNav's generator)."""
+        """Starts on the circle with noise; goals antipodal (CrowdNav's generator).
 
-        def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
-            a = g.uniform(0.0, 2 * math.pi)
-            p = self.radius * np.array([math.cos(a), math.sin(a)])
-            p = p + g.uniform(-self.jitter / 2, self.jitter / 2, size=2)
-            return p, -p
-
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
+        The draws and redraws are :func:`_rejection`'s, in one compiled call
+        (:func:`_place_on_circle`): the training env places a crowd at every reset.
+        """
+        n = len(radii)
+        starts, goals, failed = _place_on_circle(
+            rng,
+            self.radius,
+            self.jitter,
+            np.asarray(radii, dtype=float),
+            np.ascontiguousarray(fixed, dtype=float).reshape(-1, 2),
+            np.asarray(fixed_r, dtype=float),
+            self.gap,
+            np.ascontiguousarray(walls, dtype=float).reshape(-1, 4),
+            _TRIES,
+        )
+        if failed >= 0:
+            raise ConfigError(_crowded(self.kind, failed, n))
+        return starts, goals
 
     def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
         """A random point of the circle (with the start jitter)."""

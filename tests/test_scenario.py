@@ -179,3 +179,41 @@ def test_layouts_generate_many_episodes(name):
     spec = resolve_scenario(name)
     for k in range(60):
         spec.episode(3, k)
+
+
+def test_compiled_circle_placement_draws_what_numpy_draws():
+    """``_place_on_circle`` is ``_rejection`` with the circle's draw, number for number."""
+    from crowdbench.scenario import _place_on_circle, _rejection
+
+    radius, jitter, gap = 6.0, 1.0, 0.2
+    fixed = np.array([[0.0, -4.0], [0.0, 4.0]])
+    fixed_r = np.full(2, 0.3)
+    walls = np.array([[-1.0, 0.5, 1.0, 0.5]])
+
+    def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
+        a = g.uniform(0.0, 2 * math.pi)
+        p = radius * np.array([math.cos(a), math.sin(a)])
+        p = p + g.uniform(-jitter / 2, jitter / 2, size=2)
+        return p, -p
+
+    for k in range(20):
+        radii = np.random.default_rng(k).uniform(0.2, 0.4, 24)
+        want_rng = np.random.default_rng([7, k])
+        want = _rejection(draw, want_rng, radii, fixed, fixed_r, gap, "circle", walls)
+        got_rng = np.random.default_rng([7, k])
+        starts, goals, failed = _place_on_circle(
+            got_rng, radius, jitter, radii, fixed, fixed_r, gap, walls, 2000
+        )
+        assert failed == -1
+        np.testing.assert_array_equal(starts, want[0])
+        np.testing.assert_array_equal(goals, want[1])
+        assert got_rng.random() == want_rng.random()  # the generator moved on as far
+
+
+def test_a_circle_too_small_for_its_crowd_is_a_config_error():
+    layout = CircleCrossing(radius=0.5, jitter=0.0)
+    with pytest.raises(ConfigError, match="could not place human"):
+        layout.place(
+            np.random.default_rng(0), np.full(5, 0.3), np.zeros((0, 2)), np.zeros(0),
+            np.zeros((0, 4)),
+        )  # fmt: skip
