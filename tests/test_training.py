@@ -172,6 +172,14 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     assert rows[-1]["env_steps"] == 96
     resumed = torch.load(out / CHECKPOINT, weights_only=True)["env_state"]["rounds"]
     assert np.all(np.array(resumed) > rounds)  # the resumed run moved on to fresh episodes
+    # snapshots: kept at the first iteration past each multiple of snapshot_steps, resumed too
+    snap = tmp_path / "snap"
+    train(_tiny_config(tmp_path, snapshot_steps=40), snap)
+    assert sorted(p.name for p in (snap / "checkpoints").glob("step_*.pt")) == ["step_64.pt"]
+    train(_tiny_config(tmp_path, snapshot_steps=40), snap, total_steps=96)
+    kept = sorted(p.name for p in (snap / "checkpoints").glob("step_*.pt"))
+    assert kept == ["step_64.pt", "step_96.pt"]
+    assert torch.load(snap / "checkpoints" / "step_64.pt", weights_only=True)["iter"] == 2
 
     # the exported policy drives the robot of the PettingZoo env ...
     planner = IntentionGRU(checkpoint=str(path))

@@ -29,6 +29,7 @@ total_steps: 20000000      # the published budget. Measured: at 1e7 steps this r
 torch_threads: 1           # 2 threads collapse when another process holds a core
 update_threads: 2          # alone on the machine: 1,200 -> 1,330 env-steps/s measured (set 1 beside other jobs)
 checkpoint_minutes: 5
+snapshot_steps: 1000000    # keep the state every 1e6 steps: it has collapsed twice late in a run
 print_every: 50
 ppo:                       # SPEC section 6 (CrowdNav++'s published values)
   learning_rate: 4.0e-5

@@ -10,6 +10,8 @@ A run folder ``OUT`` holds:
 * ``checkpoints/last.pt``: the training state, rewritten atomically every
   ``checkpoint_minutes`` of wall time and at the end (a killed run loses at most that much);
   ``train(..., resume=True)`` continues from it, on fresh episodes;
+* ``checkpoints/step_<steps>.pt``: the same state kept every ``snapshot_steps`` steps, when
+  that is set;
 * ``progress.jsonl``: one JSON line per PPO iteration (steps, wall time, mean return,
   success / collision / timeout rates of the episodes finished in the iteration, reward terms,
   losses), read by :func:`crowdbench.training.curves.plot_training`;
@@ -99,6 +101,14 @@ class TrainConfig:
     total_steps: int = param(20_000_000, ge=1, doc="environment steps of the whole run")
     share_trunk: bool = param(True, doc="actor and critic share the trunk (CrowdNav++)")
     checkpoint_minutes: float = param(5.0, unit="min", gt=0.0, doc="wall time between checkpoints")
+    snapshot_steps: int = param(
+        0,
+        ge=0,
+        unit="env steps",
+        doc="also keep the training state each time the run passes a multiple of this many "
+        "steps, as checkpoints/step_<steps>.pt (0: never): a policy from before a late "
+        "collapse stays at hand",
+    )
     print_every: int = param(20, ge=0, doc="iterations between console summaries (0: never)")
     torch_threads: int = param(
         1,
@@ -320,14 +330,18 @@ def train(
     iterations = max(1, math.ceil(cfg.total_steps / batch))
     log = ProgressLog(out / PROGRESS, runner.iterations_done)
     last_save = time.monotonic()
+    snapshots_done = runner.env_steps // cfg.snapshot_steps if cfg.snapshot_steps else 0
     stop_signal: list[int] = []
 
     def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
-        nonlocal last_save
+        nonlocal last_save, snapshots_done
         log.write(r, env, stats)
         if time.monotonic() - last_save >= cfg.checkpoint_minutes * 60:
             r.save(ckpt)
             last_save = time.monotonic()
+        if cfg.snapshot_steps and r.env_steps // cfg.snapshot_steps > snapshots_done:
+            snapshots_done = r.env_steps // cfg.snapshot_steps
+            r.save(ckpt.with_name(f"step_{r.env_steps}.pt"))
         return bool(stop_signal)
 
     runner.callbacks.append(on_iteration)
