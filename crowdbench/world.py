@@ -67,6 +67,7 @@ class World:
         self.masses = np.where(is_robot, spec.robot_mass, spec.human_mass).astype(float)
         self.segments = np.zeros((0, 4))
         self._native: _Native | None = None
+        self._transfers: dict[int, tuple[_BulkBodies, _BulkBodies, _BulkBodies]] = {}
         self._build_space(np.zeros((n_agents, 2)), np.full(n_agents, 0.3), self.segments)
         self._id_buf = pb.Buffer()
         read = pb.get_body_layout(_READ)
@@ -122,10 +123,18 @@ class World:
         assert (self._slot >= 0).all(), "a body is missing from the pymunk space"
         # the records the world writes and reads, in native order: velocity and force before
         # the first substep, force before the others, positions and velocities after each
+        # (made once per body count and moved to each new space: every record that a step
+        # reads is written in that step, or is the walls' static body's, which stays zero)
         n_native = len(native_ids)
-        self._write_first = _BulkBodies(self._cp_space, _FIRST_WRITE, n_native, write=True)
-        self._write_force = _BulkBodies(self._cp_space, BodyFields.FORCE, n_native, write=True)
-        self._read = _BulkBodies(self._cp_space, _READ, n_native, write=False)
+        if n_native not in self._transfers:
+            self._transfers[n_native] = (
+                _BulkBodies(self._cp_space, _FIRST_WRITE, n_native, write=True),
+                _BulkBodies(self._cp_space, BodyFields.FORCE, n_native, write=True),
+                _BulkBodies(self._cp_space, _READ, n_native, write=False),
+            )
+        self._write_first, self._write_force, self._read = self._transfers[n_native]
+        for transfer in self._transfers[n_native]:
+            transfer.space = self._cp_space
 
     def deactivate(self, index: int) -> None:
         """Take agent ``index`` out of the world: it stops and nothing collides with it."""
@@ -183,6 +192,7 @@ class World:
 
 
 _READ = BodyFields.POSITION | BodyFields.VELOCITY
+_STRIDES: dict[BodyFields, int] = {}  # floats per body record of each field set
 _FIRST_WRITE = BodyFields.VELOCITY | BodyFields.FORCE
 _GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
 _SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
@@ -221,7 +231,9 @@ class _BulkBodies:
     """
 
     def __init__(self, space: ffi.CData, fields: BodyFields, n_bodies: int, write: bool) -> None:
-        stride = pb.get_body_layout(fields).float_stride
+        if fields not in _STRIDES:
+            _STRIDES[fields] = pb.get_body_layout(fields).float_stride
+        stride = _STRIDES[fields]
         self._size = n_bodies * stride
         # pymunk grows an array when a push comes within 2 slots of its end: never, here
         self._storage = np.zeros(self._size + 4)
@@ -238,14 +250,14 @@ class _BulkBodies:
         self.address = int(ffi.cast("uintptr_t", self._data))
         self._count_view = ffi.buffer(self._array, ffi.sizeof("int"))
         self.count = np.frombuffer(self._count_view, dtype=np.int32)
-        self._space = space
+        self.space = space
         self._iterator = _SET if write else _GET
         self._write = write
 
     def __call__(self) -> None:
         """Write :attr:`records` into the bodies, or read the bodies into it."""
         self._array.num = 0  # a write pops records from the first, a read pushes from there
-        lib.cpSpaceEachBody(self._space, self._iterator, self._data)
+        lib.cpSpaceEachBody(self.space, self._iterator, self._data)
         if not self._write and self._array.num != self._size:
             raise RuntimeError("pymunk returned an unexpected number of body records")
 
