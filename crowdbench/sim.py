@@ -29,7 +29,7 @@ from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 from crowdbench.reward import reward_terms
 from crowdbench.scenario import Episode, PlannerRef, Scenario
-from crowdbench.world import World, swept_distances_batch
+from crowdbench.world import World, step_worlds, swept_distances_batch
 
 DEFAULT_HUMAN_RANGE = 5.0  # m: a human's sensing range when neither group nor planner says
 DEFAULT_MAX_NEIGHBORS = 10
@@ -472,11 +472,9 @@ def _step_sims(sims: Sequence[CrowdSim], desired: np.ndarray) -> list[StepResult
     if ref._unicycle.size:
         turned = _unicycle(vel, _stack([sim.headings for sim in sims]), ref)
     was_active = ~_stack([sim.robot_done for sim in sims])
-    trajs = []
-    for b, sim in enumerate(sims):
-        trajs.append(sim.world.step(vel[b]))
+    traj = step_worlds([sim.world for sim in sims], vel)  # (B, substeps + 1, A, 2)
+    for sim in sims:
         sim.t_step += 1
-    traj = _stack(trajs)  # (B, substeps + 1, A, 2)
     positions = traj[:, -1]  # each world's positions now
     radii = _stack([sim.radii for sim in sims])
     goals = _stack([sim.goals for sim in sims])

@@ -35,12 +35,15 @@ would miss is still a collision.
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Sequence
 from typing import Any
 
 import numba as nb
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from numba.core import types
+from numba.extending import intrinsic
 from pymunk._chipmunk import ffi, lib
 from pymunk.batch import BodyFields
 
@@ -94,7 +97,6 @@ class World:
         half = self.spec.wall_thickness / 2
         self._native = _Native(self.masses, positions, radii, segments, half)
         self._cp_space = self._native.space
-        self._cp_address = int(ffi.cast("uintptr_t", self._cp_space))
         self.segments = np.array(segments, dtype=float).reshape(-1, 4)
 
     def reset(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
@@ -135,6 +137,12 @@ class World:
         self._write_first, self._write_force, self._read = self._transfers[n_native]
         for transfer in self._transfers[n_native]:
             transfer.space = self._cp_space
+        # what the compiled step needs of this world's C objects (see _step_worlds_kernel)
+        self._native_table = np.array(
+            [int(ffi.cast("uintptr_t", self._cp_space)), n_native]
+            + [x for t in self._transfers[n_native] for x in t.addresses],
+            dtype=np.uint64,
+        )
 
     def deactivate(self, index: int) -> None:
         """Take agent ``index`` out of the world: it stops and nothing collides with it."""
@@ -148,47 +156,65 @@ class World:
         Inactive agents are held still. Returns the positions before and after every substep,
         ``(substeps + 1, A, 2)``; :attr:`positions` and :attr:`velocities` are updated.
         """
-        n = self.spec.substeps
-        traj = np.empty((n + 1, self.n_agents, 2))
-        vel = np.empty((self.n_agents, 2))
-        current = np.empty((self.n_agents, 2))
-        first, force, read = self._write_first, self._write_force, self._read
-        ok = _step_kernel(
-            _CP_SPACE_STEP,
-            _CP_SPACE_EACH_BODY,
-            self._cp_address,
-            _SET_ADDRESS,
-            _GET_ADDRESS,
-            self.substep,
-            first.address,
-            first.count,
-            first.records,
-            force.address,
-            force.count,
-            force.records,
-            read.address,
-            read.count,
-            read.records,
-            np.asarray(desired, dtype=float),
-            self.active,
-            self.positions,
-            self.velocities,
-            self._last_desired,
-            self.masses,
-            self._slot,
-            self._first_cols,
-            self._read_cols,
-            self._force_col,
-            traj,
-            vel,
-            current,
-        )
-        if not ok:
-            raise RuntimeError("pymunk returned an unexpected number of body records")
-        self.positions = traj[-1].copy()
-        self.velocities = current
-        self._last_desired = vel
-        return traj
+        return step_worlds([self], np.asarray(desired, dtype=float)[None])[0]
+
+
+def step_worlds(worlds: Sequence[World], desired: np.ndarray) -> np.ndarray:
+    """:meth:`World.step` for every world of a batch, in one compiled call.
+
+    ``desired`` is ``(B, A, 2)`` (m/s); returns the trajectories ``(B, substeps + 1, A, 2)``.
+    World ``b`` ends exactly where ``worlds[b].step(desired[b])`` takes it: the kernel steps
+    the worlds one after the other, each in its own pymunk space. The worlds must share a
+    body count and stepping spec (a ``ValueError`` says when they do not).
+    """
+    ref = worlds[0]
+    n_b, n_a, n = len(worlds), ref.n_agents, ref.spec.substeps
+    desired = np.asarray(desired, dtype=float)
+    if desired.shape != (n_b, n_a, 2):
+        raise ValueError(f"desired velocities must be ({n_b}, {n_a}, 2), got {desired.shape}")
+    if any(w.n_agents != n_a or w.spec.substeps != n or w.substep != ref.substep for w in worlds):
+        raise ValueError("the worlds of a batch must share their body count and substeps")
+    traj = np.empty((n_b, n + 1, n_a, 2))
+    vel = np.empty((n_b, n_a, 2))
+    current = np.empty((n_b, n_a, 2))
+    failed = _step_worlds_kernel(
+        _CP_SPACE_STEP,
+        _CP_SPACE_EACH_BODY,
+        _SET_ADDRESS,
+        _GET_ADDRESS,
+        ref.substep,
+        _batch([w._native_table for w in worlds]),
+        _batch([w._slot for w in worlds]),
+        ref._first_cols,
+        ref._read_cols,
+        ref._force_col,
+        _STRIDES[_FIRST_WRITE],
+        _STRIDES[BodyFields.FORCE],
+        _STRIDES[_READ],
+        desired,
+        _batch([w.active for w in worlds]),
+        _batch([w.positions for w in worlds]),
+        _batch([w.velocities for w in worlds]),
+        _batch([w._last_desired for w in worlds]),
+        _batch([w.masses for w in worlds]),
+        traj,
+        vel,
+        current,
+    )
+    if failed >= 0:
+        raise RuntimeError(f"pymunk returned an unexpected number of body records (world {failed})")
+    for b, w in enumerate(worlds):
+        w.positions = traj[b, -1].copy()
+        w.velocities = current[b]
+        w._last_desired = vel[b]
+    return traj
+
+
+def _batch(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """The equal-shaped ``arrays`` stacked on a new first axis (a view for one)."""
+    if len(arrays) == 1:
+        return arrays[0][None]
+    return np.concatenate(arrays).reshape(len(arrays), *arrays[0].shape)
 
 
 _READ = BodyFields.POSITION | BodyFields.VELOCITY
@@ -245,11 +271,14 @@ class _BulkBodies:
         self._data.fields = fields.value
         self._data.floatArray = self._array
         self._data.intArray = self._buffer._int_arr
-        # for compiled callers (:func:`_step_kernel`): the transfer's argument, and its
-        # record count (``pmFloatArray.num``, an int32 at offset 0) as a writable array
-        self.address = int(ffi.cast("uintptr_t", self._data))
-        self._count_view = ffi.buffer(self._array, ffi.sizeof("int"))
-        self.count = np.frombuffer(self._count_view, dtype=np.int32)
+        # for compiled callers (:func:`_step_worlds_kernel`): the addresses of the transfer's
+        # C argument, of its record count (``pmFloatArray.num``, an int at offset 0) and of
+        # :attr:`records`
+        self.addresses = (
+            int(ffi.cast("uintptr_t", self._data)),
+            int(ffi.cast("uintptr_t", self._array)),
+            self._storage.ctypes.data,
+        )
         self.space = space
         self._iterator = _SET if write else _GET
         self._write = write
@@ -334,40 +363,71 @@ class _Native:
         self.free()
 
 
-@nb.njit(cache=True)
-def _step_kernel(
-    cp_step, each_body, space, set_it, get_it, h,
-    first, first_count, first_records, force, force_count, force_records,
-    read, read_count, read_records,
-    desired, active, positions, velocities, last_desired, masses, slot,
-    first_cols, read_cols, force_col, traj, vel, current,
-):  # fmt: skip  # pragma: no cover - compiled
-    """:meth:`World.step` in one compiled call: the transfers and pymunk's steps, in C.
+@intrinsic
+def _f64_at(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The ``float64 *`` at integer ``address``, for ``numba.carray``."""
+    sig = types.CPointer(types.float64)(address)
 
-    ``first``, ``force`` and ``read`` are :class:`_BulkBodies` transfers (their C argument,
-    record count and records): each is the ``cpSpaceEachBody`` call its ``__call__`` makes.
-    Returns False if a read got an unexpected number of records.
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+@intrinsic
+def _i32_at(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The ``int32 *`` at integer ``address``, for ``numba.carray``."""
+    sig = types.CPointer(types.int32)(address)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+@nb.njit(cache=True)
+def _step_worlds_kernel(
+    cp_step, each_body, set_it, get_it, h, table, slot, first_cols, read_cols, force_col,
+    first_stride, force_stride, read_stride,
+    desired, active, positions, velocities, last_desired, masses, traj, vel, current,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Every world's step: the bulk transfers and pymunk's substeps, in C, world by world.
+
+    Row ``b`` of ``table`` holds world ``b``'s ``cpSpace *``, its body count and, for each
+    of its three :class:`_BulkBodies` transfers (first write, force write, read), the
+    addresses of the C argument, of the record count and of the records: each
+    ``cpSpaceEachBody`` call here is the one the transfer's ``__call__`` makes. Returns the
+    first world whose read got an unexpected number of records (-1: none).
     """
-    _begin_step(
-        desired, active, positions, velocities, last_desired, masses, h, slot, first_cols,
-        first_records, traj[0], vel,
-    )  # fmt: skip
-    first_count[0] = 0  # a write pops records from the first, a read pushes from there
-    each_body(space, set_it, first)
-    for s in range(1, traj.shape[0]):
-        if s > 1:
-            force_count[0] = 0
-            each_body(space, set_it, force)
-        cp_step(space, h)
-        read_count[0] = 0
-        each_body(space, get_it, read)
-        if read_count[0] != read_records.size:
-            return False
-        _end_substep(
-            read_records, slot, read_cols, vel, masses, h, s, force_col, force_records, traj,
-            current,
+    for b in range(table.shape[0]):
+        space = table[b, 0]
+        n_native = table[b, 1]
+        first, first_count = table[b, 2], nb.carray(_i32_at(table[b, 3]), 1)
+        first_records = nb.carray(_f64_at(table[b, 4]), (n_native, first_stride))
+        force, force_count = table[b, 5], nb.carray(_i32_at(table[b, 6]), 1)
+        force_records = nb.carray(_f64_at(table[b, 7]), (n_native, force_stride))
+        read, read_count = table[b, 8], nb.carray(_i32_at(table[b, 9]), 1)
+        read_records = nb.carray(_f64_at(table[b, 10]), (n_native, read_stride))
+        _begin_step(
+            desired[b], active[b], positions[b], velocities[b], last_desired[b], masses[b], h,
+            slot[b], first_cols, first_records, traj[b, 0], vel[b],
         )  # fmt: skip
-    return True
+        first_count[0] = 0  # a write pops records from the first, a read pushes from there
+        each_body(space, set_it, first)
+        for s in range(1, traj.shape[1]):
+            if s > 1:
+                force_count[0] = 0
+                each_body(space, set_it, force)
+            cp_step(space, h)
+            read_count[0] = 0
+            each_body(space, get_it, read)
+            if read_count[0] != read_records.size:
+                return b
+            _end_substep(
+                read_records, slot[b], read_cols, vel[b], masses[b], h, s, force_col,
+                force_records, traj[b], current[b],
+            )  # fmt: skip
+    return -1
 
 
 @nb.njit(cache=True)

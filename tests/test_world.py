@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pymunk
+import pytest
 from pymunk._chipmunk import ffi, lib
 
 from crowdbench.scenario import WorldSpec
@@ -229,3 +230,42 @@ def test_an_episode_does_not_depend_on_the_episodes_before():
     play(reused, first)
     reused.deactivate(3)
     np.testing.assert_array_equal(play(reused, second), fresh)
+
+
+def test_step_worlds_is_each_world_stepped_alone():
+    """One compiled call for a batch steps every world as its own ``step`` would.
+
+    The worlds differ in walls (so in pymunk's body count: a static body comes with walls),
+    in their discs' places and in an inactive agent.
+    """
+    from crowdbench.world import step_worlds
+
+    n = 8
+    rng = np.random.default_rng(3)
+    starts = [rng.uniform(-1.5, 1.5, (n, 2)) for _ in range(3)]
+    walls = [np.zeros((0, 4)), np.array([[-3.0, -1.0, 3.0, -1.0]]), np.zeros((0, 4))]
+    desired = rng.uniform(-1.2, 1.2, (15, 3, n, 2))
+    is_robot = np.arange(n) < 1
+
+    def worlds() -> list[World]:
+        out = []
+        for start, wall in zip(starts, walls, strict=True):
+            world = World(WorldSpec(), n, is_robot)
+            world.reset(start, np.full(n, 0.3), wall)
+            out.append(world)
+        out[2].deactivate(4)
+        return out
+
+    alone = worlds()
+    want = np.array([[w.step(d[b]) for b, w in enumerate(alone)] for d in desired])
+    batch = worlds()
+    got = np.array([step_worlds(batch, d) for d in desired])
+    np.testing.assert_array_equal(got, want)
+    for w, v in zip(batch, alone, strict=True):
+        np.testing.assert_array_equal(w.positions, v.positions)
+        np.testing.assert_array_equal(w.velocities, v.velocities)
+    with pytest.raises(ValueError, match=r"must be \(3, 8, 2\)"):
+        step_worlds(batch, desired[0, :2])
+    with pytest.raises(ValueError, match="share their body count"):
+        bigger = World(WorldSpec(), n + 1, np.zeros(n + 1, dtype=bool))
+        step_worlds([batch[0], bigger], desired[0, :2])
