@@ -108,10 +108,7 @@ def _parser() -> argparse.ArgumentParser:
     ve.add_argument("--sample", type=_positive, default=20, help="episodes to replay (20)")
     ve.add_argument("--seed", type=_non_negative, default=0, help="seed of the sampling (0)")
 
-    tr = sub.add_parser("train", help="train a learned policy with rsl-rl PPO")
-    tr.add_argument("config", help="training config YAML (see training/)")
-    tr.add_argument("--out", help="run folder (default: runs/train/<config name>)")
-    tr.add_argument("--steps", type=_positive, help="total environment steps (overrides config)")
+    add_train_arguments(sub.add_parser("train", help="train a learned policy with rsl-rl PPO"))
 
     ex = sub.add_parser("export", help="write a trained policy for use outside Python")
     ex.add_argument("checkpoint", help="policy checkpoint (.pt) written by crowdbench train")
@@ -274,13 +271,26 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_train(args: argparse.Namespace) -> int:
-    from crowdbench.training.train import train
+def add_train_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``crowdbench train`` (also ``python -m crowdbench.training.train``)."""
+    parser.add_argument("config", help="training config YAML (see training/)")
+    parser.add_argument("--out", help="run folder (default: runs/train/<config name>)")
+    parser.add_argument(
+        "--steps", type=_positive, help="total environment steps (overrides config)"
+    )
+    parser.add_argument("--no-resume", action="store_true", help="start over in --out")
+    parser.add_argument(
+        "--export-from",
+        metavar="STATE",
+        help="train nothing: export the policy of this training state of the run "
+        "(OUT/checkpoints/step_<steps>.pt or last.pt)",
+    )
 
-    out = args.out or str(Path("runs") / "train" / Path(args.config).stem)
-    path = train(args.config, out, resume=True, total_steps=args.steps)
-    print(f"checkpoint: {path}")
-    return 0
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from crowdbench.training.train import run_train_command
+
+    return run_train_command(args)
 
 
 COMMANDS = {

@@ -114,3 +114,12 @@ def test_run_then_leaderboard_end_to_end(tmp_path, capsys):
     assert "| orca_full |" in text and "| linear |" in text
     for name in ("leaderboard.md", "leaderboard.csv", "leaderboard.html", "leaderboard.json"):
         assert (tmp_path / "lb" / name).exists()
+
+
+def test_train_export_from_a_missing_state_is_a_clear_error(tmp_path, capsys):
+    config = tmp_path / "tiny.yaml"
+    config.write_text("name: tiny\nscenario: low_density\nnum_envs: 2\n")
+    state = tmp_path / "run" / "checkpoints" / "step_5.pt"
+    args = ["train", str(config), "--out", str(tmp_path / "run"), "--export-from", str(state)]
+    assert main(args) == 2
+    assert f"export_from: {state}: no such training state" in capsys.readouterr().err

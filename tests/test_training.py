@@ -180,6 +180,17 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     kept = sorted(p.name for p in (snap / "checkpoints").glob("step_*.pt"))
     assert kept == ["step_64.pt", "step_96.pt"]
     assert torch.load(snap / "checkpoints" / "step_64.pt", weights_only=True)["iter"] == 2
+    # a snapshot exports as the end of a run would, saying which state it is
+    snapshot = snap / "checkpoints" / "step_64.pt"
+    exported = train(_tiny_config(tmp_path, snapshot_steps=40), snap, export_from=snapshot)
+    info = json.loads(exported.with_suffix(".json").read_text())
+    assert info["steps"] == 64 and info["exported_from"] == "checkpoints/step_64.pt"
+    rows = [json.loads(line) for line in (snap / "progress.jsonl").read_text().splitlines()]
+    first_two = sum(r["episodes"] for r in rows[:2])
+    assert info["final_training_rates"]["episodes"] == first_two  # rows up to 64 steps only
+    assert IntentionGRU(checkpoint=str(exported)).training_scenario == "low_density"
+    with pytest.raises(ConfigError, match="no such training state"):
+        train(config, snap, export_from=snap / "checkpoints" / "step_1.pt")
 
     # the exported policy drives the robot of the PettingZoo env ...
     planner = IntentionGRU(checkpoint=str(path))

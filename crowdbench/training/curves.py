@@ -50,12 +50,16 @@ def smoothed(rows: list[dict[str, Any]], key: str, window: int = SMOOTH_EPISODES
     return out
 
 
-def plot_training(logdir: str | Path, out_png: str | Path) -> Path:
+def plot_training(
+    logdir: str | Path, out_png: str | Path, mark_steps: int | None = None
+) -> Path:
     """Plot mean return, success rate and collision rate against environment steps.
 
     Args:
         logdir: a run folder (or its ``progress.jsonl``).
         out_png: the figure to write.
+        mark_steps: draw a dashed line at this many steps, labelled "exported" (a policy
+            exported from a snapshot before the end of the run).
 
     Each curve is the mean over the last ~:data:`SMOOTH_EPISODES` finished training episodes
     (stochastic policy), against the environment steps collected so far.
@@ -77,6 +81,9 @@ def plot_training(logdir: str | Path, out_png: str | Path) -> Path:
         ax.grid(alpha=0.3)
         if key.endswith("rate"):
             ax.set_ylim(-0.02, 1.02)
+        if mark_steps is not None:
+            ax.axvline(mark_steps, color="0.3", ls="--", lw=1, label=f"exported ({mark_steps:.3g})")
+            ax.legend(loc="best", fontsize=8)
     folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
     name = folder.name
     if (folder / "config.yaml").exists():  # a run folder: its config names the run

@@ -18,7 +18,8 @@ A run folder ``OUT`` holds:
 * ``tb/``: rsl-rl's TensorBoard logs;
 * at the end, ``NAME.pt`` (the policy as a state dict, loadable with
   ``torch.load(weights_only=True)``), ``NAME.json`` (steps, wall time, machine, config, final
-  rates) and ``curves.png``.
+  rates) and ``curves.png``; ``train(..., export_from=STATE)`` writes them for an earlier
+  state of the run instead (a snapshot), saying so.
 
 Training episodes are ``(env_seed, k)`` with ``env_seed`` away from the evaluation seeds
 (``protocol.first_seed`` .. ``+ seeds``, 0-9 for the shipped suites), so that a policy is never
@@ -28,7 +29,9 @@ scored on scenes it was trained on.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import io
 import json
 import math
 import os
@@ -299,6 +302,7 @@ def train(
     out_dir: str | Path,
     resume: bool = True,
     total_steps: int | None = None,
+    export_from: str | Path | None = None,
 ) -> Path:
     """Train the policy of ``config_path`` in ``out_dir`` and export it; returns ``NAME.pt``.
 
@@ -307,6 +311,10 @@ def train(
         out_dir: run folder (see the module docstring); created if missing.
         resume: continue from ``OUT/checkpoints/last.pt`` when it exists.
         total_steps: environment steps of the whole run (overrides the config's).
+        export_from: train nothing: export the policy of this training state of the run
+            (a snapshot ``OUT/checkpoints/step_<steps>.pt``, or ``last.pt``) instead; its
+            steps, and the training rates of the episodes just before it, go in ``NAME.json``,
+            and ``curves.png`` marks where it was taken.
 
     A SIGINT or SIGTERM stops the run after the current iteration, writes the checkpoint and
     exits with status ``128 + signal``; running the same command again resumes it.
@@ -315,6 +323,8 @@ def train(
     if total_steps is not None:
         cfg = dataclasses.replace(cfg, total_steps=int(total_steps))
     out = Path(out_dir)
+    if export_from is not None:
+        return _export_state(cfg, out, Path(export_from))
     out.mkdir(parents=True, exist_ok=True)
     ckpt = out / CHECKPOINT
     if not (resume and ckpt.exists()):
@@ -356,7 +366,50 @@ def train(
             f"stopped at iteration {runner.iterations_done}: run again to resume", file=sys.stderr
         )
         raise SystemExit(128 + stop_signal[0])
-    return export_run(runner, env, cfg, out, log)
+    return export_run(runner, env, cfg, out, log.final_rates())
+
+
+def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
+    """Export the policy of training state ``state`` of the run in ``out`` (see :func:`train`)."""
+    from crowdbench.training.curves import read_progress
+
+    if not state.is_file():
+        raise ConfigError(f"export_from: {state}: no such training state")
+    if not (out / PROGRESS).is_file():
+        raise ConfigError(f"export_from: {out / PROGRESS} is missing: is {out} the run folder?")
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
+        runner, env = make_runner(cfg, None)
+    runner.load(state)
+    rows = [r for r in read_progress(out) if r["env_steps"] <= runner.env_steps]
+    try:
+        shown = state.resolve().relative_to(out.resolve())
+    except ValueError:
+        shown = state
+    return export_run(
+        runner, env, cfg, out, rates_before(rows), exported_from=str(shown)
+    )
+
+
+def rates_before(rows: list[dict[str, Any]], window: int = FINAL_WINDOW) -> dict[str, Any]:
+    """Outcome rates of the last ``window`` or more episodes of ``progress.jsonl`` ``rows``.
+
+    Whole iterations are taken from the last row back until they hold ``window`` episodes:
+    the rates :meth:`ProgressLog.final_rates` gives at the end of a run, for any earlier step.
+    """
+    counts = dict.fromkeys(OUTCOMES, 0.0)
+    n = 0
+    for row in reversed(rows):
+        if n >= window:
+            break
+        if not row.get("episodes"):
+            continue
+        n += row["episodes"]
+        for outcome in OUTCOMES:
+            counts[outcome] += row[f"{outcome}_rate"] * row["episodes"]
+    rates: dict[str, Any] = {"episodes": n}
+    for outcome in OUTCOMES:
+        rates[f"{outcome}_rate"] = counts[outcome] / n if n else None
+    return rates
 
 
 def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
@@ -377,9 +430,18 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
 
 
 def export_run(
-    runner: CrowdRunner, env: CrowdVecEnv, cfg: TrainConfig, out: Path, log: ProgressLog
+    runner: CrowdRunner,
+    env: CrowdVecEnv,
+    cfg: TrainConfig,
+    out: Path,
+    rates: dict[str, Any],
+    exported_from: str | None = None,
 ) -> Path:
-    """Write ``NAME.pt`` (policy state dict), ``NAME.json`` (provenance) and ``curves.png``."""
+    """Write ``NAME.pt`` (policy state dict), ``NAME.json`` (provenance) and ``curves.png``.
+
+    ``rates`` are the training outcome rates reported as final; ``exported_from`` names the
+    training state exported when it is not the end of the run.
+    """
     from crowdbench.runner import code_version
     from crowdbench.training.curves import plot_training
 
@@ -395,6 +457,8 @@ def export_run(
     }
     if (out / "init_from.json").exists():  # a warm start: say from what
         meta.update(json.loads((out / "init_from.json").read_text()))
+    if exported_from is not None:
+        meta["exported_from"] = exported_from
     actor = runner.alg.get_policy()
     path = save_policy(actor.to_policy(), out / f"{cfg.name}.pt", meta)  # type: ignore[operator]
     info = {
@@ -403,11 +467,12 @@ def export_run(
         "machine": machine(),
         "config": to_dict(cfg),
         "reward": to_dict(scenario.reward),
-        "final_training_rates": log.final_rates(),
+        "final_training_rates": rates,
         "code": code_version(),
     }
     path.with_suffix(".json").write_text(json.dumps(info, indent=1) + "\n")
-    plot_training(out, out / "curves.png")
+    mark = runner.env_steps if exported_from is not None else None
+    plot_training(out, out / "curves.png", mark_steps=mark)
     return path
 
 
@@ -431,18 +496,27 @@ def _restore_handlers(previous: dict[int, Any]) -> None:
         signal.signal(sig, handler)
 
 
-def main_train(argv: Sequence[str] | None = None) -> int:
-    """``crowdbench train CONFIG.yaml [--out DIR] [--steps N] [--no-resume]``; exit status."""
-    parser = argparse.ArgumentParser(prog="crowdbench train", description=train.__doc__)
-    parser.add_argument("config", help="training config YAML (training/*.yaml)")
-    parser.add_argument("--out", help="run folder (default: runs/train/<config stem>)")
-    parser.add_argument("--steps", type=int, help="total environment steps (overrides config)")
-    parser.add_argument("--no-resume", action="store_true", help="start over in --out")
-    args = parser.parse_args(argv)
+def run_train_command(args: argparse.Namespace) -> int:
+    """``crowdbench train`` with parsed arguments (``crowdbench.cli.add_train_arguments``)."""
     out = args.out or str(Path("runs") / "train" / Path(args.config).stem)
-    path = train(args.config, out, resume=not args.no_resume, total_steps=args.steps)
+    path = train(
+        args.config,
+        out,
+        resume=not args.no_resume,
+        total_steps=args.steps,
+        export_from=args.export_from,
+    )
     print(f"checkpoint: {path}")
     return 0
+
+
+def main_train(argv: Sequence[str] | None = None) -> int:
+    """``crowdbench train CONFIG.yaml [--out DIR] [--steps N] [--no-resume] [--export-from S]``."""
+    from crowdbench.cli import add_train_arguments
+
+    parser = argparse.ArgumentParser(prog="crowdbench train", description=train.__doc__)
+    add_train_arguments(parser)
+    return run_train_command(parser.parse_args(argv))
 
 
 if __name__ == "__main__":
