@@ -1,0 +1,87 @@
+"""Score a training run's snapshots with the deterministic policy, to choose one to export.
+
+Run ``python training/evaluate_snapshots.py CONFIG.yaml --out RUN [--seed 500]
+[--episodes 100]``. Every training state of the run (``RUN/checkpoints/step_<steps>.pt``
+and ``last.pt``) is exported to a temporary policy file and played on ``--episodes``
+episodes of seed ``--seed`` of the run's training suite, by the suite runner (the same path
+as a leaderboard run); one line per state: steps, success, collision and timeout rates.
+
+Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
+(the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
+then export it with ``crowdbench train CONFIG --out RUN --export-from STATE``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from crowdbench.registry import resolve  # noqa: E402
+from crowdbench.runner import read_results, run_suite  # noqa: E402
+from crowdbench.training.train import load_config, make_runner, training_scenario  # noqa: E402
+from planners.intention_gru.model import save_policy  # noqa: E402
+
+
+def states(run: Path) -> list[Path]:
+    """The run's snapshots in step order, then ``last.pt``."""
+    snaps = sorted(
+        (run / "checkpoints").glob("step_*.pt"),
+        key=lambda p: int(re.fullmatch(r"step_(\d+)\.pt", p.name).group(1)),  # type: ignore[union-attr]
+    )
+    last = run / "checkpoints" / "last.pt"
+    return snaps + ([last] if last.exists() else [])
+
+
+def main() -> None:
+    """Print one line of deterministic outcome rates per training state of the run."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("config", help="the run's training config")
+    parser.add_argument("--out", required=True, help="the run folder")
+    parser.add_argument("--seed", type=int, default=500, help="episode seed (not 0-9, not 1000)")
+    parser.add_argument("--episodes", type=int, default=100, help="episodes per state")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes")
+    args = parser.parse_args()
+    cfg = load_config(args.config)
+    suite = training_scenario(cfg)
+    planner_class = resolve(cfg.planner)
+    print(f"{cfg.name}: {args.episodes} episodes of seed {args.seed} of {suite.name}")
+    print(f"{'state':<22} {'steps':>10} {'success':>8} {'collision':>9} {'timeout':>8}")
+    print("(the policy's mean action, as a planner acts)")
+    with tempfile.TemporaryDirectory() as tmp:
+        for state in states(Path(args.out)):
+            with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
+                runner, _ = make_runner(cfg, None)
+            runner.load(state)
+            policy = runner.alg.get_policy().to_policy()  # type: ignore[operator]
+            meta = {"training_scenario": suite.name, "steps": runner.env_steps}
+            path = save_policy(policy, Path(tmp) / f"{state.stem}.pt", meta)
+            name = f"{planner_class.__module__}:{planner_class.__name__}:checkpoint={path}"
+            results = run_suite(
+                suite,
+                [name],
+                Path(tmp) / state.stem,
+                seeds=1,
+                episodes=args.episodes,
+                first_seed=args.seed,
+                workers=args.workers,
+                progress=False,
+            )
+            outcomes = [r["outcome"] for r in read_results(results)]
+            n = len(outcomes)
+            rates = [outcomes.count(o) / n for o in ("success", "collision", "timeout")]
+            print(
+                f"{state.name:<22} {runner.env_steps:>10} "
+                f"{rates[0]:>8.1%} {rates[1]:>9.1%} {rates[2]:>8.1%}",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
