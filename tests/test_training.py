@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -284,3 +286,21 @@ def test_update_threads_apply_to_the_update_alone(tmp_path, monkeypatch):
     runner.learn(1)
     assert seen == [2]
     assert torch.get_num_threads() == 1  # the rollout's setting, restored
+
+
+def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, capsys):
+    import runpy
+
+    from crowdbench.training.train import train
+
+    config = _tiny_config(tmp_path, snapshot_steps=32)
+    train(config, tmp_path / "run")  # snapshots at 32 and 64 steps, and last.pt
+    script = Path(__file__).resolve().parents[1] / "training" / "evaluate_snapshots.py"
+    argv = [str(script), config, "--out", str(tmp_path / "run"), "--episodes", "2"]
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(script), run_name="__main__")
+    lines = capsys.readouterr().out.splitlines()
+    rows = [line.split() for line in lines if line.endswith("%")]
+    assert [r[:2] for r in rows] == [["step_32.pt", "32"], ["step_64.pt", "64"], ["last.pt", "64"]]
+    for r in rows:  # success + collision + timeout of the 2 episodes
+        assert sum(float(x.rstrip("%")) for x in r[2:]) == 100.0
