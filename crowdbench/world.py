@@ -363,26 +363,23 @@ class _Native:
         self.free()
 
 
-@intrinsic
-def _f64_at(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The ``float64 *`` at integer ``address``, for ``numba.carray``."""
-    sig = types.CPointer(types.float64)(address)
+def _pointer_at(pointee: types.Type) -> Any:
+    """An intrinsic: the ``pointee *`` at an integer address, for ``numba.carray``."""
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+    @intrinsic
+    def at(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+        sig = types.CPointer(pointee)(address)
 
-    return sig, codegen
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return sig, codegen
+
+    return at
 
 
-@intrinsic
-def _i32_at(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The ``int32 *`` at integer ``address``, for ``numba.carray``."""
-    sig = types.CPointer(types.int32)(address)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-
-    return sig, codegen
+_f64_at = _pointer_at(types.float64)
+_i32_at = _pointer_at(types.int32)
 
 
 @nb.njit(cache=True)
