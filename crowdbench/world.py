@@ -84,6 +84,13 @@ class World:
         self.velocities = np.zeros((n_agents, 2))
         self._last_desired = np.zeros((n_agents, 2))
 
+    def __reduce__(self) -> Any:
+        """A world holds C objects of pymunk's: it can be neither pickled nor copied."""
+        raise TypeError(
+            "a World cannot be pickled or copied (it holds pymunk's C objects): build another "
+            "from the same scenario and reset it to the same episode"
+        )
+
     def _build_space(self, positions: np.ndarray, radii: np.ndarray, segments: np.ndarray) -> None:
         """A fresh space: nothing (cached contacts, warm-start impulses) survives an episode.
 
@@ -349,7 +356,7 @@ class _Native:
 
     def free(self) -> None:
         """Free the space, then its shapes and bodies (chipmunk's space teardown reads them)."""
-        if self.space is None:
+        if getattr(self, "space", None) is None:
             return
         lib.cpSpaceFree(self.space)
         self.space = None

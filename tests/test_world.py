@@ -269,3 +269,13 @@ def test_step_worlds_is_each_world_stepped_alone():
     with pytest.raises(ValueError, match="share their body count"):
         bigger = World(WorldSpec(), n + 1, np.zeros(n + 1, dtype=bool))
         step_worlds([batch[0], bigger], desired[0, :2])
+
+
+def test_a_world_says_it_cannot_be_copied():
+    import copy
+    import pickle
+
+    world = World(WorldSpec(), 2, np.array([True, False]))
+    for attempt in (copy.deepcopy, copy.copy, pickle.dumps):
+        with pytest.raises(TypeError, match="cannot be pickled or copied"):
+            attempt(world)
