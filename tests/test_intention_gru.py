@@ -263,8 +263,9 @@ def test_shipped_checkpoint_meets_its_budget_and_reaches_goals(path, tmp_path):
     suite = resolve_scenario(f"{density}_density")
     # low density: both policies succeed in about 90-100 % of episodes, so 5 of 6; high density
     # is far harder for every planner (the best baseline succeeds in about 15 %, the policies
-    # trained there in 18 % or less of their training episodes), so at least 1 of 20
-    episodes, least = (6, 5) if density == "low" else (20, 1)
+    # trained there in 8-27 % of episodes), so at least 1 of 60: a policy that succeeds in 8 %
+    # finds none in 60 episodes 0.7 % of the time (in 20, 19 %)
+    episodes, least = (6, 5) if density == "low" else (60, 1)
     results = run_suite(
         suite, [planner], tmp_path, seeds=1, episodes=episodes, workers=1, progress=False
     )
