@@ -320,6 +320,7 @@ def _place_on_circle(
     s = np.empty(2)
     g = np.empty(2)
     for i in range(n):
+        r = radii[i]
         placed = False
         for _ in range(tries):
             a = rng.uniform(0.0, 2 * math.pi)
@@ -329,7 +330,6 @@ def _place_on_circle(
             s[1] += rng.uniform(-jitter / 2, jitter / 2)
             g[0] = -s[0]
             g[1] = -s[1]
-            r = radii[i]
             if _placement_clear(s, g, r, starts, goals, i, radii, fixed, fixed_r, gap, walls):
                 starts[i] = s
                 goals[i] = g

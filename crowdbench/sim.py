@@ -30,6 +30,7 @@ from crowdbench.registry import make_planner
 from crowdbench.reward import reward_terms
 from crowdbench.scenario import Episode, PlannerRef, Scenario
 from crowdbench.world import World, step_worlds, swept_distances_batch
+from crowdbench.world import stack_batch as _stack
 
 DEFAULT_HUMAN_RANGE = 5.0  # m: a human's sensing range when neither group nor planner says
 DEFAULT_MAX_NEIGHBORS = 10
@@ -597,18 +598,6 @@ def _batch_reward_terms(
         for k, v in got.items():
             terms.setdefault(k, np.empty((n_b, n_r)))[part] = v
     return terms
-
-
-def _stack(arrays: Sequence[np.ndarray]) -> np.ndarray:
-    """``np.stack(arrays)`` of equal-shaped arrays (a batch's); a view for a batch of one.
-
-    Made by ``np.concatenate``, a third of ``np.stack``'s cost for a batch of 64 small
-    arrays (``np.stack`` checks and expands every one); the reshape still fails when the
-    sizes do not add up.
-    """
-    if len(arrays) == 1:
-        return arrays[0][None]
-    return np.concatenate(arrays).reshape(len(arrays), *arrays[0].shape)
 
 
 def _stack_segments(sims: Sequence[CrowdSim]) -> tuple[np.ndarray, np.ndarray]:

@@ -14,8 +14,6 @@ then export it with ``crowdbench train CONFIG --out RUN --export-from STATE``.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import re
 import sys
 import tempfile
@@ -25,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from crowdbench.registry import resolve  # noqa: E402
 from crowdbench.runner import read_results, run_suite  # noqa: E402
-from crowdbench.training.train import load_config, make_runner, training_scenario  # noqa: E402
+from crowdbench.training.train import load_config, load_state, training_scenario  # noqa: E402
 from planners.intention_gru.model import save_policy  # noqa: E402
 
 
@@ -56,9 +54,7 @@ def main() -> None:
     print("(the policy's mean action, as a planner acts)")
     with tempfile.TemporaryDirectory() as tmp:
         for state in states(Path(args.out)):
-            with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
-                runner, _ = make_runner(cfg, None)
-            runner.load(state)
+            runner, _ = load_state(cfg, state)
             policy = runner.alg.get_policy().to_policy()  # type: ignore[operator]
             meta = {"training_scenario": suite.name, "steps": runner.env_steps}
             path = save_policy(policy, Path(tmp) / f"{state.stem}.pt", meta)

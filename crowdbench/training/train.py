@@ -377,9 +377,7 @@ def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
         raise ConfigError(f"export_from: {state}: no such training state")
     if not (out / PROGRESS).is_file():
         raise ConfigError(f"export_from: {out / PROGRESS} is missing: is {out} the run folder?")
-    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
-        runner, env = make_runner(cfg, None)
-    runner.load(state)
+    runner, env = load_state(cfg, state)
     rows = [r for r in read_progress(out) if r["env_steps"] <= runner.env_steps]
     try:
         shown = state.resolve().relative_to(out.resolve())
@@ -388,6 +386,14 @@ def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
     return export_run(
         runner, env, cfg, out, rates_before(rows), exported_from=str(shown)
     )
+
+
+def load_state(cfg: TrainConfig, state: str | Path) -> tuple[CrowdRunner, CrowdVecEnv]:
+    """The runner and env of ``cfg`` with training state ``state`` (a checkpoint) loaded."""
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
+        runner, env = make_runner(cfg, None)
+    runner.load(state)
+    return runner, env
 
 
 def rates_before(rows: list[dict[str, Any]], window: int = FINAL_WINDOW) -> dict[str, Any]:
