@@ -1,0 +1,183 @@
+"""The package stands on its own: what a wheel holds, one version, a small git, no path hacks.
+
+The slow test builds a wheel from the checkout's files, installs it into a fresh virtual env
+(which borrows this env's dependencies through a ``.pth`` line, so nothing is downloaded) and
+runs the README's first commands from an empty directory.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import site
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from crowdbench.resources import shipped_suites, suites_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+MAX_TRACKED_BYTES = 2_000_000  # the large-file guard of .pre-commit-config.yaml: 2000 KB
+# where the package directories come from: the checkout's folder for each installed package
+PACKAGE_ROOTS = {
+    "crowdbench": "crowdbench",
+    "planners": "planners",
+    "crowdbench.suites": "scenarios",
+}
+
+
+def _git(*args: str) -> list[str]:
+    out = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip(f"not a git checkout: {out.stderr.strip()}")
+    return [line for line in out.stdout.splitlines() if line]
+
+
+def _checkout_files() -> list[str]:
+    """Tracked files and untracked ones git does not ignore: what a commit would hold."""
+    return [f for f in _git("ls-files", "-co", "--exclude-standard") if (ROOT / f).is_file()]
+
+
+def _installed_name(path: str) -> str | None:
+    """The path a checkout file has in the wheel, or None if it is not package content."""
+    for package, folder in sorted(PACKAGE_ROOTS.items(), key=lambda kv: -len(kv[1])):
+        if path.startswith(folder + "/"):
+            return package.replace(".", "/") + path[len(folder) :]
+    return None
+
+
+def test_shipped_suites_are_the_yaml_files_of_scenarios():
+    assert suites_dir().resolve() == (ROOT / "scenarios").resolve()
+    expected = {p.stem for p in (ROOT / "scenarios").glob("*.yaml")}
+    assert set(shipped_suites()) == expected and "low_density" in expected
+    assert list(shipped_suites()) == sorted(expected)
+
+
+def test_shipped_suites_from_another_working_directory(tmp_path):
+    code = "from crowdbench.resources import shipped_suites; print(*shipped_suites())"
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.split() == sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+
+
+def test_every_package_directory_is_listed_in_pyproject():
+    listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
+    mapped = PYPROJECT["tool"]["setuptools"]["package-dir"]
+    assert {k: v for k, v in PACKAGE_ROOTS.items() if k in mapped} == mapped
+    found = set()
+    for f in _checkout_files():
+        name = _installed_name(f)
+        if name is not None and "__pycache__" not in name:
+            found.add(".".join(Path(name).parent.parts))
+    assert found == listed, (
+        f"in the checkout, not listed: {found - listed}; stale: {listed - found}"
+    )
+
+
+def test_no_tracked_file_is_large():
+    sizes = {f: (ROOT / f).stat().st_size for f in _git("ls-files") if (ROOT / f).is_file()}
+    large = {f: n for f, n in sizes.items() if n > MAX_TRACKED_BYTES}
+    assert not large, f"tracked files over {MAX_TRACKED_BYTES} bytes: {large}"
+
+
+def test_runs_are_ignored_and_resume_states_are_not():
+    assert not _git("ls-files", "runs")
+    probe = ["runs/x/progress.jsonl", "runs/train/a/checkpoints/last.pt"]
+    assert _git("check-ignore", "--no-index", *probe) == probe
+    kept = "training/resume/a/state.pt"
+    out = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "--no-index", "-q", kept])
+    assert out.returncode == 1, f"{kept} is ignored"
+
+
+def _venv_python(venv: Path) -> Path:
+    return venv / "bin" / "python"
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    """A wheel built from a copy of the checkout's files (no build isolation, no download)."""
+    src = tmp_path_factory.mktemp("src")
+    for f in _checkout_files():
+        (src / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, src / f)
+    dist = tmp_path_factory.mktemp("dist")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation"]
+        + ["--no-index", "-w", str(dist), str(src)],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    (found,) = dist.glob("crowdbench-*.whl")
+    return found
+
+
+@pytest.fixture(scope="module")
+def installed(wheel, tmp_path_factory) -> Path:
+    """A fresh venv holding the wheel; this env's site-packages come after it on sys.path."""
+    venv = tmp_path_factory.mktemp("venv")
+    subprocess.run(
+        [sys.executable, "-m", "venv", "--clear", "--without-pip", str(venv)], check=True
+    )
+    (purelib,) = Path(venv, "lib").glob("python3*/site-packages")
+    (purelib / "_crowdbench_test_base.pth").write_text("\n".join(site.getsitepackages()) + "\n")
+    subprocess.run(
+        [str(_venv_python(venv)), "-m", "pip", "install", "-q", "--no-deps", "--no-index"]
+        + ["--ignore-installed", str(wheel)],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    return venv
+
+
+@pytest.mark.slow
+def test_wheel_holds_the_package_files(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    expected = {
+        _installed_name(f)
+        for f in _checkout_files()
+        if _installed_name(f) and not f.endswith(("README.md", ".pyc"))
+    }
+    assert expected <= names, f"missing from the wheel: {sorted(expected - names)}"
+    assert "crowdbench/suites/low_density.yaml" in names
+    assert any(n.startswith("planners/checkpoints/") and n.endswith(".pt") for n in names)
+    assert not any(n.startswith(("tests/", "bench/", "training/", "runs/")) for n in names)
+
+
+@pytest.mark.slow
+def test_installed_wheel_runs_a_suite_from_an_empty_directory(installed, tmp_path):
+    work = tmp_path / "empty"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["PATH"] = f"{installed / 'bin'}{os.pathsep}{env.get('PATH', '')}"
+    cli = str(installed / "bin" / "crowdbench")
+
+    def run(*args: str) -> str:
+        out = subprocess.run(args, cwd=work, env=env, capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, f"{' '.join(args)}:\n{out.stdout}\n{out.stderr}"
+        return out.stdout
+
+    where = run(
+        str(_venv_python(installed)),
+        "-c",
+        "import crowdbench, planners, crowdbench.resources as r; "
+        "print(crowdbench.__file__); print(planners.__file__); print(r.suites_dir())",
+    ).split()
+    assert all(Path(p).is_relative_to(installed) for p in where), where
+    listing = run(cli, "scenarios")
+    assert all(name in listing for name in shipped_suites()), listing
+    suite = ("run", "low_density", "--seeds", "1")
+    run(cli, *suite, "--planner", "orca", "--episodes", "2", "--out", "r")
+    assert len((work / "r" / "results.jsonl").read_text().splitlines()) == 2
+    run(cli, "leaderboard", "r", "--out", "l")
+    assert "| orca |" in (work / "l" / "leaderboard.md").read_text()
+    # a shipped checkpoint, loaded from the installed planners package
+    run(cli, *suite, "--planner", "intention_gru:density=low", "--episodes", "1", "--out", "g")
+    assert len((work / "g" / "results.jsonl").read_text().splitlines()) == 1
