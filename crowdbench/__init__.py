@@ -4,11 +4,14 @@
 environments; ``crowdbench.make_planner(name, **params)`` builds a registered planner.
 """
 
+import importlib.metadata
+
 from crowdbench.env import CrowdEnv, env, parallel_env
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 
-__version__ = "0.1.0"
+# pyproject.toml holds the version; the installed metadata (wheel or editable) carries it here
+__version__ = importlib.metadata.version("crowdbench")
 
 __all__ = [
     "CrowdEnv",

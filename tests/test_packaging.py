@@ -7,7 +7,9 @@ runs the README's first commands from an empty directory.
 
 from __future__ import annotations
 
+import importlib.metadata
 import os
+import re
 import shutil
 import site
 import subprocess
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+import crowdbench
 from crowdbench.resources import shipped_suites, suites_dir
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,6 +81,13 @@ def test_every_package_directory_is_listed_in_pyproject():
     assert found == listed, (
         f"in the checkout, not listed: {found - listed}; stale: {listed - found}"
     )
+
+
+def test_one_version_source():
+    assert crowdbench.__version__ == importlib.metadata.version("crowdbench")
+    assert crowdbench.__version__ == PYPROJECT["project"]["version"]
+    init = (ROOT / "crowdbench" / "__init__.py").read_text()
+    assert not re.search(r"__version__\s*=\s*[\"']", init), "a version literal in __init__.py"
 
 
 def test_no_tracked_file_is_large():
