@@ -24,22 +24,15 @@ is then reset (a new scene, a fresh pymunk space): resets are timed apart, not i
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
-# the repository root first: from bench/, ``planners`` would be bench/planners.py
-_ROOT = str(Path(__file__).resolve().parents[1])
-if sys.path[:1] != [_ROOT]:
-    sys.path.insert(0, _ROOT)
-
-from crowdbench.env import parallel_env  # noqa: E402
-from crowdbench.registry import make_planner  # noqa: E402
-from crowdbench.scenario import resolve_scenario  # noqa: E402
-from crowdbench.sim import CrowdSim, step_many  # noqa: E402
+from crowdbench.env import parallel_env
+from crowdbench.registry import make_planner
+from crowdbench.scenario import resolve_scenario
+from crowdbench.sim import CrowdSim, step_many
 
 SCENARIO = "high_density"
 DT = 0.25  # s: SPEC section 1's control step

@@ -9,16 +9,12 @@ Usage: ``python bench/eval.py [--episodes N]``.
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-# bench/planners.py would hide the planners package: the repository root comes first
-sys.path[0] = str(Path(__file__).resolve().parent.parent)
-
-from crowdbench.runner import read_results, run_suite  # noqa: E402
-from crowdbench.scenario import resolve_scenario  # noqa: E402
+from crowdbench.runner import read_results, run_suite
+from crowdbench.scenario import resolve_scenario
 
 
 def measure(suite: str, episodes: int, workers: int) -> tuple[float, float]:

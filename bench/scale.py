@@ -13,16 +13,12 @@ from __future__ import annotations
 import argparse
 import os
 import secrets
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-# bench/planners.py would hide the planners package: the repository root comes first
-sys.path[0] = str(Path(__file__).resolve().parent.parent)
-
-from crowdbench.runner import run_suite  # noqa: E402
-from crowdbench.scenario import resolve_scenario  # noqa: E402
+from crowdbench.runner import run_suite
+from crowdbench.scenario import resolve_scenario
 
 SUITE = "low_density"
 PLANNER = "orca_full"

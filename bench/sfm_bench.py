@@ -1,6 +1,6 @@
 """Cost of our social force planner against pysocialforce's Simulator, per agent-step.
 
-Run ``python bench/sfm_bench.py``; ``bench_sfm()`` is also called from ``bench/planners.py``.
+Run ``python bench/sfm_bench.py``; ``bench_sfm()`` is also called from ``bench/planner_speed.py``.
 
 Both sides start from the same circle-crossing scenes (same agent count, positions, goals and
 initial velocities, 1 m/s toward the antipodal goal) and advance ``STEPS`` control steps of
@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -27,13 +26,8 @@ from typing import Any
 
 import numpy as np
 
-# the repository root first: from bench/, ``planners`` would be bench/planners.py
-_ROOT = str(Path(__file__).resolve().parents[1])
-if sys.path[:1] != [_ROOT]:
-    sys.path.insert(0, _ROOT)
-
-from crowdbench.observation import observe  # noqa: E402
-from planners.social_force import SocialForce  # noqa: E402
+from crowdbench.observation import observe
+from planners.social_force import SocialForce
 
 DT = 0.25  # s: SPEC section 1's control step, also given to pysocialforce as step_width
 STEPS = 40  # control steps per timed run (10 s of simulated time)

@@ -10,20 +10,33 @@ Usage: ``python bench/soak.py [--minutes 2] [--workers 2]``.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 import tempfile
 import time
 from pathlib import Path
+from types import ModuleType
 
-ROOT = Path(__file__).resolve().parent.parent
-# bench/planners.py would hide the planners package: the repository root comes first
-sys.path[:1] = [str(ROOT), str(ROOT / "tests")]  # and tests/ holds the faulty planners
+from crowdbench.runner import read_results, run_suite
+from crowdbench.scenario import resolve_scenario
+from crowdbench.sim import CrowdSim
 
-import faulty  # noqa: E402
+# the faulty planners are a test fixture, not a package: tests/faulty.py is loaded under its
+# module name, so that "faulty:Raises" resolves here and in the (forked) episode workers
+FAULTY_FILE = Path(__file__).resolve().parents[1] / "tests" / "faulty.py"
 
-from crowdbench.runner import read_results, run_suite  # noqa: E402
-from crowdbench.scenario import resolve_scenario  # noqa: E402
-from crowdbench.sim import CrowdSim  # noqa: E402
+
+def _load_faulty() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("faulty", FAULTY_FILE)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load the faulty planners from {FAULTY_FILE}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["faulty"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+faulty = _load_faulty()
 
 HEALTHY = ["orca_full", "sfm", "linear"]
 FAULTY = ["faulty:Raises", "faulty:ReturnsNaN", "faulty:Hangs", "faulty:Segfaults"]

@@ -27,15 +27,11 @@ import contextlib
 import cProfile
 import io
 import pstats
-import sys
 import time
-from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from crowdbench.training.train import PPOConfig, TrainConfig, make_runner  # noqa: E402
+from crowdbench.training.train import PPOConfig, TrainConfig, make_runner
 
 ITERATIONS = {"cpu": 3, "published": 1}
 

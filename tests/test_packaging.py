@@ -105,6 +105,24 @@ def test_runs_are_ignored_and_resume_states_are_not():
     assert out.returncode == 1, f"{kept} is ignored"
 
 
+def test_no_script_edits_sys_path():
+    offenders = [
+        f"{f}:{n}"
+        for f in _git("ls-files", "bench", "training", "crowdbench", "planners")
+        if f.endswith(".py")
+        for n, line in enumerate((ROOT / f).read_text().splitlines(), 1)
+        if "sys.path" in line
+    ]
+    assert not offenders
+
+
+def test_no_repository_file_shadows_an_import_name():
+    # a script's folder is sys.path[0]: a bench/planners.py would hide the planners package
+    for folder in ("bench", "training"):
+        for f in (ROOT / folder).glob("*.py"):
+            assert f.stem not in {"crowdbench", "planners", "tests"}, f
+
+
 def _venv_python(venv: Path) -> Path:
     return venv / "bin" / "python"
 

@@ -15,16 +15,13 @@ from __future__ import annotations
 
 import argparse
 import re
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from crowdbench.registry import resolve  # noqa: E402
-from crowdbench.runner import read_results, run_suite  # noqa: E402
-from crowdbench.training.train import load_config, load_state, training_scenario  # noqa: E402
-from planners.intention_gru.model import save_policy  # noqa: E402
+from crowdbench.registry import resolve
+from crowdbench.runner import read_results, run_suite
+from crowdbench.training.train import load_config, load_state, training_scenario
+from planners.intention_gru.model import save_policy
 
 
 def states(run: Path) -> list[Path]:

@@ -1,6 +1,6 @@
 """Planner benchmarks: microseconds per agent-step of our planners beside their references.
 
-Run ``python bench/planners.py``. Each section runs identical scenes through our planner and
+Run ``python bench/planner_speed.py``. Each section runs identical scenes through our planner and
 through the reference implementation in one process, prints the cost per agent-step of each
 and their ratio, and says whether the trajectories are identical. Timings are the best of
 ``REPEATS`` runs of the whole episode.
@@ -12,16 +12,12 @@ and their ratio, and says whether the trajectories are identical. Timings are th
 from __future__ import annotations
 
 import dataclasses
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from crowdbench.observation import observe, observe_batch  # noqa: E402
-from crowdbench.planner import Planner, preferred_velocity  # noqa: E402
+from crowdbench.observation import observe, observe_batch
+from crowdbench.planner import Planner, preferred_velocity
 
 DT = 0.25  # s, control period
 STEPS = 100  # steps per episode
@@ -202,8 +198,7 @@ def bench_orca() -> bool:
 
 def bench_sfm() -> bool:
     """Social force model against pysocialforce (cost only: the models differ, see the print)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from sfm_bench import bench_sfm as run
+    from sfm_bench import bench_sfm as run  # a sibling: a script's own folder is importable
 
     run()
     return True
