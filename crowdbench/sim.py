@@ -347,10 +347,10 @@ def call_planner(planner: Planner, obs: Observation, key: str) -> np.ndarray:
     """Call ``planner.act`` and check its answer: ``(N, 2)`` finite velocities."""
     n = obs["position"].shape[0]
     try:
-        out = planner.act(obs)
+        # the conversion too runs plugin code (an __array__, a ragged list, strings)
+        out = np.asarray(planner.act(obs), dtype=float)
     except Exception as exc:  # noqa: BLE001 - any failure of a plugin is a planner error
         raise PlannerError(f"planner {key} raised {type(exc).__name__}: {exc}") from exc
-    out = np.asarray(out, dtype=float)
     if out.shape != (n, 2):
         raise PlannerError(f"planner {key} returned shape {out.shape}, expected ({n}, 2)")
     if not np.all(np.isfinite(out)):
@@ -739,6 +739,12 @@ def _clip_speed(desired, v_max, tiny, out):  # pragma: no cover - compiled
             dx = desired[b, i, 0]
             dy = desired[b, i, 1]
             speed = np.sqrt(dx * dx + dy * dy)
+            if speed == np.inf:  # dx * dx overflowed: the direction, scaled first, at v_max
+                m = max(abs(dx), abs(dy))
+                norm = np.sqrt((dx / m) * (dx / m) + (dy / m) * (dy / m))
+                out[b, i, 0] = dx / m / norm * v_max[b, i]
+                out[b, i, 1] = dy / m / norm * v_max[b, i]
+                continue
             floor = speed if speed > tiny else tiny
             q = v_max[b, i] / floor
             scale = q if q < 1.0 else 1.0
