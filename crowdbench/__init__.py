@@ -2,19 +2,25 @@
 
 ``crowdbench.parallel_env(scenario)`` and ``crowdbench.env(scenario)`` give the PettingZoo
 environments; ``crowdbench.make_planner(name, **params)`` builds a registered planner.
+Importing crowdbench registers one Gymnasium id per shipped suite,
+``gymnasium.make("crowdbench/HighDensity-v0")`` (see :mod:`crowdbench.gym_env`).
 """
 
 import importlib.metadata
 
 from crowdbench.env import CrowdEnv, env, parallel_env
+from crowdbench.gym_env import CrowdGymEnv, register_envs
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 
 # pyproject.toml holds the version; the installed metadata (wheel or editable) carries it here
 __version__ = importlib.metadata.version("crowdbench")
 
+register_envs()
+
 __all__ = [
     "CrowdEnv",
+    "CrowdGymEnv",
     "Observation",
     "Planner",
     "Sensing",
