@@ -149,6 +149,8 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
     if tp is Any:
         return value
     if origin in (types.UnionType, typing.Union):
+        if value is None and type(None) in get_args(tp):
+            return None  # null is None, before a dataclass member reads it as "all defaults"
         errors = []
         for arg in get_args(tp):
             try:
@@ -244,3 +246,16 @@ def _check_bounds(f: dataclasses.Field, value: Any, source: str, key: str) -> No
             if bound is not None and not ok(v, bound):
                 unit = f" {meta['unit']}" if meta.get("unit") else ""
                 raise ConfigError(f"{source}: {key}: must be {op} {bound}{unit}, got {v!r}")
+
+
+def check_field(cls: type, name: str, value: Any, source: str, key: str | None = None) -> Any:
+    """Check ``value`` as field ``name`` of dataclass ``cls`` would be (type, bounds).
+
+    Returns the converted value. ``key`` names the value in the message (default: ``name``),
+    which reads ``SOURCE: KEY: what is wrong``.
+    """
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    shown = key or name
+    converted = _convert(typing.get_type_hints(cls)[name], value, source, shown)
+    _check_bounds(fields[name], converted, source, shown)
+    return converted

@@ -16,10 +16,11 @@ dies :data:`~crowdbench.runner.MAX_WORKER_DEATHS` times is recorded as ``planner
 local pool does. Ray's own retries (``max_retries``) run a task again from its start and count
 deaths per task, not per episode, so they are off and the parent does the retrying.
 
-Planner timeouts are the local pool's: ``runner.episode_record`` arms a SIGALRM deadline around
-each planner call, and a Ray task of a plain (non-actor) remote function runs on the main thread
-of its worker process, where that deadline works. The task checks this and refuses to run
-without it rather than run without a limit.
+Planner timeouts: the parent cannot kill a Ray worker as the local pool's parent kills its
+child, so each task arms a SIGALRM deadline around each planner call (``runner.deadline``); a
+Ray task of a plain (non-actor) remote function runs on the main thread of its worker process,
+where that deadline works. The task checks this and refuses to run without it rather than run
+without a limit. A planner that blocks the signal (a compiled loop) is not stopped there.
 """
 
 from __future__ import annotations
@@ -50,10 +51,8 @@ import ray.exceptions
 
 from crowdbench import runner
 from crowdbench.config import ConfigError
-from crowdbench.planner import Planner
-from crowdbench.runner import MAX_WORKER_DEATHS, Job, PlannerChoice, _lost_records, code_version
+from crowdbench.runner import MAX_WORKER_DEATHS, Job, PlannerChoice, code_version
 from crowdbench.scenario import Scenario, from_dict
-from crowdbench.sim import CrowdSim
 
 CHUNK = 8  # most episodes a task plays: a task costs ~ms to schedule, an episode 10 ms and up
 TASKS_PER_CPU = 4  # chunks are made smaller on a small run, so that every CPU gets this many
@@ -61,20 +60,22 @@ IN_FLIGHT_PER_CPU = 2  # tasks submitted ahead of the cluster's CPUs
 CACHE_SIZE = 16  # (scenario, planner) sims a worker keeps between tasks
 START_TIMEOUT = 60.0  # s: a local cluster that is not up by then is an error
 
-_CACHE: dict[tuple[str, str, str], tuple[Scenario, CrowdSim, Planner]] = {}
+_CACHE: dict[tuple[str, str, str], tuple[Scenario, runner.Built | str]] = {}
 
 
 def _sim_for(
-    spec: dict[str, Any], digest: str, choice: PlannerChoice
-) -> tuple[Scenario, CrowdSim, Planner]:
-    """The sim of ``(scenario, planner)`` in this worker, built on first use and kept."""
+    spec: dict[str, Any], digest: str, choice: PlannerChoice, watch: runner.Watch
+) -> tuple[Scenario, runner.Built | str]:
+    """The sim of ``(scenario, planner)`` in this worker, built on first use and kept.
+
+    The second value is the reason, as a string, where the planner could not be built.
+    """
     key = (digest, choice.name, json.dumps(choice.params, sort_keys=True, default=repr))
     if key not in _CACHE:
         if len(_CACHE) >= CACHE_SIZE:
             _CACHE.clear()
         scenario = from_dict(spec, "<run>")
-        planner = choice.build()
-        _CACHE[key] = (scenario, CrowdSim(scenario, robot_planner=planner), planner)
+        _CACHE[key] = (scenario, runner.build_sim(scenario, choice, watch))
     return _CACHE[key]
 
 
@@ -91,15 +92,19 @@ def _play_chunk(
     if timeout and threading.current_thread() is not threading.main_thread():
         raise RuntimeError("crowdbench's planner timeout needs Ray tasks on the main thread")
     faulthandler.disable()  # a plugin that crashes its worker is reported by the parent
-    runner._WORKER["timeout"] = timeout  # read by runner.episode_record
+
+    def watch() -> contextlib.AbstractContextManager[None]:
+        return runner.deadline(timeout)
+
     for i, job in enumerate(chunk):
-        scenario, sim, planner = _sim_for(spec, digest, choices[job.planner])
-        yield (
-            i,
-            runner.episode_record(
-                sim, scenario, choices[job.planner], planner, job.seed, job.episode, code
-            ),
-        )
+        choice = choices[job.planner]
+        scenario, built = _sim_for(spec, digest, choice, watch)
+        if isinstance(built, str):
+            yield i, runner.failed_records(scenario, choice, job, code, built)
+        else:
+            yield i, runner.episode_record(
+                built, scenario, choice, job.seed, job.episode, code, watch
+            )
 
 
 def execute_ray(
@@ -205,7 +210,13 @@ def _stream(
                     if rest:
                         queue.append(rest)
                     if deaths[suspect] >= MAX_WORKER_DEATHS:
-                        yield _lost_records(scenario, choices[suspect.planner], suspect, code)
+                        yield runner.failed_records(
+                            scenario,
+                            choices[suspect.planner],
+                            suspect,
+                            code,
+                            f"worker process died {MAX_WORKER_DEATHS} times playing this episode",
+                        )
                     else:
                         queue.appendleft([suspect])  # alone, so that its fate is its own
                     continue

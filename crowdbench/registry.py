@@ -7,12 +7,17 @@ party declares theirs::
     my_planner = "my_package.module:MyPlanner"
 
 A name is resolved by :func:`resolve`: a registered short name, or a ``"pkg.mod:Class"``
-string, which is imported only then, when a user asked for it by name.
+string, which is imported only then, when a user asked for it by name. Code that reads data
+(a results file, the scenario definitions kept beside it) resolves names inside
+:func:`only_registered`, so that a name found there is never imported unless the user named it.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import importlib
+from collections.abc import Iterable, Iterator
 from importlib import metadata
 from typing import Any
 
@@ -23,6 +28,30 @@ GROUP = "crowdbench.planners"
 
 class UnknownPlannerError(LookupError):
     """The planner name is neither registered nor an importable ``"pkg.mod:Class"``."""
+
+
+class PlannerContractError(TypeError):
+    """A planner class breaks the :class:`~crowdbench.planner.Planner` contract."""
+
+
+# None: any "pkg.mod:Class" may be imported; a set: only those (see only_registered)
+_IMPORTABLE: contextvars.ContextVar[frozenset[str] | None] = contextvars.ContextVar(
+    "crowdbench_importable", default=None
+)
+
+
+@contextlib.contextmanager
+def only_registered(allowed: Iterable[str] = ()) -> Iterator[None]:
+    """Within the block, resolve registered names and the ``"pkg.mod:Class"`` in ``allowed`` only.
+
+    For reading data: a planner name in a results file or a kept scenario definition is not
+    a request to import that module; ``allowed`` holds what the user named on the command line.
+    """
+    token = _IMPORTABLE.set(frozenset(allowed))
+    try:
+        yield
+    finally:
+        _IMPORTABLE.reset(token)
 
 
 def available() -> dict[str, str]:
@@ -40,14 +69,23 @@ def resolve(name: str) -> type[Planner]:
                 f"unknown planner {name!r} (available: {', '.join(available()) or 'none'}; "
                 "or give 'package.module:Class')"
             )
+        importable = _IMPORTABLE.get()
+        if importable is not None and name not in importable:
+            raise UnknownPlannerError(
+                f"planner {name!r} is not registered: not imported, as the name comes from a "
+                f"file (pass --allow-import {name} to trust it)"
+            )
         target = name
     module_name, _, attr = target.partition(":")
     try:
         obj: Any = importlib.import_module(module_name)
         for part in attr.split("."):
             obj = getattr(obj, part)
-    except (ImportError, AttributeError) as exc:
-        raise UnknownPlannerError(f"cannot load planner {name!r} from {target!r}: {exc}") from None
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - a module that fails to import
+        raise UnknownPlannerError(
+            f"cannot load planner {name!r} from {target!r}: {type(exc).__name__}: "
+            f"{' '.join(str(exc).split())[:300]}"
+        ) from None
     if not (isinstance(obj, type) and issubclass(obj, Planner)):
         raise UnknownPlannerError(f"{target!r} is not a crowdbench.Planner subclass")
     return obj
@@ -55,4 +93,11 @@ def resolve(name: str) -> type[Planner]:
 
 def make_planner(name: str, **params: Any) -> Planner:
     """Build planner ``name`` with keyword parameters (validated against its ``Params``)."""
-    return resolve(name)(**dict(params))
+    cls = resolve(name)
+    planner = cls(**dict(params))
+    if "params" not in getattr(planner, "__dict__", {}):
+        raise PlannerContractError(
+            f"planner {name!r}: {cls.__qualname__}.__init__ does not call "
+            "super().__init__(**params)"
+        )
+    return planner

@@ -14,30 +14,27 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import faulthandler
 import fcntl
 import json
 import math
-import multiprocessing as mp
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
+from collections.abc import Callable, Iterable, Iterator, Sequence, Sized
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 import crowdbench
-from crowdbench.config import ConfigError, build
+from crowdbench import pool, registry
+from crowdbench.config import ConfigError, build, check_field
 from crowdbench.planner import Planner
 from crowdbench.registry import make_planner, resolve
-from crowdbench.scenario import PlannerRef, Scenario, from_dict
+from crowdbench.scenario import PlannerRef, ProtocolSpec, Scenario, from_dict
 from crowdbench.sim import CrowdSim, PlannerError
 
 RESULTS_NAME = "results.jsonl"
@@ -138,6 +135,12 @@ def suite_planners(scenario: Scenario) -> list[PlannerChoice]:
         if isinstance(entry, str):
             out.append(parse_planner(entry))
         else:
+            n = math.prod(len(v) if isinstance(v, Sized) else 1 for v in entry.sweep.values())
+            if n > MAX_SETTINGS:
+                raise ConfigError(
+                    f"{scenario.name}: planners: the sweep of {entry.name} has {n} settings, "
+                    f"more than {MAX_SETTINGS}"
+                )
             out += [PlannerChoice(entry.name, combo) for combo in entry.settings()]
     return out
 
@@ -151,37 +154,76 @@ class Job:
     episode: int
 
 
+@dataclasses.dataclass(frozen=True)
+class Built:
+    """A planner under test, the sim it drives, and what its records say it is."""
+
+    sim: CrowdSim
+    planner: Planner
+    identity: dict[str, Any]  # planner_params, training, training_run
+
+
+Watch = Callable[[], contextlib.AbstractContextManager[None]]
+
+
+def build_sim(scenario: Scenario, choice: PlannerChoice, watch: Watch = pool.watch) -> Built | str:
+    """Build ``choice`` and its sim; the reason as a string when the planner's code fails.
+
+    Every call into the planner's code (its constructor, ``sensing``, ``params_dict``) runs
+    under ``watch``; whatever it raises, ``SystemExit`` and ``KeyboardInterrupt`` included, is
+    the planner's failure. A failure of the scene itself (its crowd's planners) propagates.
+    """
+    try:
+        with watch():
+            planner = choice.build()
+            planner.sensing()
+            identity = {
+                "planner_params": planner.params_dict(),
+                "training": getattr(planner, "training_scenario", None),
+                "training_run": getattr(planner, "training_run", None),
+            }
+            json.dumps(identity)  # records are JSON: fail here, not in the parent's write
+    except BaseException as exc:  # noqa: BLE001 - any failure of plugin code is the planner's
+        return _cut(f"planner {choice.label} could not be built: {pool.describe(exc)}")
+    return Built(CrowdSim(scenario, robot_planner=planner), planner, identity)
+
+
 def episode_record(
-    sim: CrowdSim,
+    built: Built,
     scenario: Scenario,
     choice: PlannerChoice,
-    planner: Planner,
     seed: int,
     k: int,
     code: dict[str, str] | None = None,
+    watch: Watch = pool.watch,
 ) -> list[dict[str, Any]]:
-    """Play episode ``k`` of ``seed`` with ``planner`` driving the robots; one record a robot."""
+    """Play episode ``k`` of ``seed`` with ``built``'s planner driving the robots.
+
+    One record a robot. Every call into planner code runs under ``watch`` (the pool's
+    watchdog, or a deadline); whatever it raises ends the episode as ``planner_error``.
+    """
+    sim = built.sim
     try:
-        sim.reset(seed, k)
+        sim.reset(seed, k, reset_planners=False)
     except ConfigError as exc:
         raise ConfigError(f"{scenario.name}: episode {k} of seed {seed}: {exc}") from None
     n_r = sim.n_robots
-    timeout = _WORKER.get("timeout", PLANNER_TIMEOUT)
     positions = [sim.positions[:n_r].copy()]
     distances: list[np.ndarray] = []
     reason = None
     try:
+        _planner_call(lambda: _reset_planners(sim), watch)
         while not sim.done:
             obs = sim.observations()
-            with _deadline(timeout):
-                desired = sim.planned(obs)
+            desired = _planner_call(lambda: sim.planned(obs), watch)  # noqa: B023 - called now
             res = sim.step(desired)
             positions.append(sim.positions[:n_r].copy())
             distances.append(np.where(res.was_active, res.d_human, np.nan))
     except PlannerError as exc:
-        reason = str(exc)
+        reason = _cut(str(exc))
     pos = np.stack(positions, axis=1)  # (R, T+1, 2)
     dist = np.stack(distances, axis=1) if distances else np.zeros((n_r, 0))
+    ident = built.identity
     records = []
     for r in range(n_r):
         outcome = sim.robot_outcome[r] if reason is None else "planner_error"
@@ -190,9 +232,9 @@ def episode_record(
         robot = scenario.robots[r]
         records.append(
             {
-                **_record_head(scenario, choice, planner.params_dict(), code, seed, k, r),
-                "training": getattr(planner, "training_scenario", None),
-                "training_run": getattr(planner, "training_run", None),
+                **_record_head(scenario, choice, ident["planner_params"], code, seed, k, r),
+                "training": ident["training"],
+                "training_run": ident["training_run"],
                 "outcome": outcome,
                 "reason": reason,
                 "time": float(sim.robot_time[r]) if reason is None else sim.time,
@@ -207,7 +249,32 @@ def episode_record(
     return records
 
 
-_WORKER: dict[str, Any] = {}
+MAX_REASON = 500  # characters of a planner error kept in its record
+
+
+def _cut(text: str) -> str:
+    return text if len(text) <= MAX_REASON else text[: MAX_REASON - 3] + "..."
+
+
+def _reset_planners(sim: CrowdSim) -> None:
+    """``Planner.reset`` of every group, as ``CrowdSim.reset`` does, apart from episode setup."""
+    for g in sim.groups:
+        if g.planner is not None:
+            g.planner.reset(len(g.rows), sim.dt)
+
+
+T = TypeVar("T")
+
+
+def _planner_call(fn: Callable[[], T], watch: Watch) -> T:
+    """``fn()`` under ``watch``; anything it raises, exits included, as a :class:`PlannerError`."""
+    try:
+        with watch():
+            return fn()
+    except PlannerError:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - sys.exit, KeyboardInterrupt from a plugin
+        raise PlannerError(f"a planner raised {pool.describe(exc)}") from None
 
 
 class PlannerTimeout(Exception):
@@ -215,14 +282,18 @@ class PlannerTimeout(Exception):
 
 
 @contextlib.contextmanager
-def _deadline(seconds: float | None) -> Iterator[None]:
-    """Raise :class:`PlannerTimeout` inside the block after ``seconds`` (main thread only)."""
+def deadline(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`PlannerTimeout` inside the block after ``seconds`` (main thread only).
+
+    The in-process limit of a Ray task, whose parent cannot kill it; the local pool's children
+    are timed by their parent instead (:func:`crowdbench.pool.watch`).
+    """
     if not seconds or threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def expire(signum: int, frame: Any) -> None:
-        raise PlannerTimeout(f"planner call took longer than {seconds} s")
+        raise PlannerTimeout(f"planner call took longer than {seconds:g} s")
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -233,49 +304,40 @@ def _deadline(seconds: float | None) -> Iterator[None]:
         signal.signal(signal.SIGALRM, previous)
 
 
-def _init_worker(
-    scenario_dict: dict,
-    choices: list[PlannerChoice],
-    code: dict,
-    running: Any = None,
-    slots: Any = None,
-    timeout: float | None = PLANNER_TIMEOUT,
-) -> None:
-    faulthandler.disable()  # a plugin that crashes its worker is reported by the parent
-    if "torch" in sys.modules:  # one thread per worker: the workers already fill the cores
-        sys.modules["torch"].set_num_threads(1)
-    _WORKER["code"] = code
-    _WORKER["timeout"] = timeout
-    _WORKER["running"] = running
-    if slots is not None:
-        with slots.get_lock():
-            _WORKER["slot"] = slots.value
-            slots.value += 1
-    _WORKER["scenario"] = from_dict(scenario_dict, "<run>")
-    _WORKER["choices"] = choices
-    _WORKER["sims"] = {}
+@dataclasses.dataclass(frozen=True)
+class _Fatal:
+    """An error of the run, not of a planner (a scene that cannot be generated)."""
+
+    message: str
 
 
-def _play(job: Job) -> list[dict[str, Any]]:
-    running = _WORKER.get("running")
-    if running is not None:  # tell the parent what this worker plays, should it die
-        i = 3 * _WORKER["slot"]
-        running[i + 1], running[i + 2], running[i] = job.seed, job.episode, job.planner
-    records = _play_here(job)
-    if running is not None:
-        running[3 * _WORKER["slot"]] = -1
-    return records
+def _worker_setup(
+    scenario: Scenario, choices: list[PlannerChoice], code: dict[str, str]
+) -> Callable[[Callable[[Any], None]], Callable[[Any], Any]]:
+    """What a pool child runs: build each planner on first use, then play jobs."""
 
+    def setup(tell: Callable[[Any], None]) -> Callable[[Any], Any]:
+        if "torch" in sys.modules:  # one thread per worker: the workers already fill the cores
+            sys.modules["torch"].set_num_threads(1)
+        built: dict[int, Built | str] = {}
 
-def _play_here(job: Job) -> list[dict[str, Any]]:
-    scenario: Scenario = _WORKER["scenario"]
-    choice: PlannerChoice = _WORKER["choices"][job.planner]
-    sims = _WORKER["sims"]
-    if job.planner not in sims:
-        planner = choice.build()
-        sims[job.planner] = (CrowdSim(scenario, robot_planner=planner), planner)
-    sim, planner = sims[job.planner]
-    return episode_record(sim, scenario, choice, planner, job.seed, job.episode, _WORKER["code"])
+        def play(job: Job) -> list[dict[str, Any]] | _Fatal:
+            choice = choices[job.planner]
+            if job.planner not in built:
+                built[job.planner] = b = build_sim(scenario, choice)
+                if isinstance(b, Built):
+                    tell((job.planner, b.identity))
+            b = built[job.planner]
+            if isinstance(b, str):
+                return failed_records(scenario, choice, job, code, b)
+            try:
+                return episode_record(b, scenario, choice, job.seed, job.episode, code)
+            except ConfigError as exc:
+                return _Fatal(str(exc))
+
+        return play
+
+    return setup
 
 
 def read_results(path: Path, *, warn: Any = None) -> list[dict[str, Any]]:
@@ -305,8 +367,50 @@ def read_results(path: Path, *, warn: Any = None) -> list[dict[str, Any]]:
             raise ResultsError(
                 f"{path}: line {n}: not a crowdbench episode record: {exc}"
             ) from None
+        problem = _malformed(rec)
+        if problem:
+            raise ResultsError(f"{path}: line {n}: malformed episode record: {problem}")
         records.append(rec)
     return records
+
+
+_NUMBER = (int, float)
+# what a record must hold, and of which types (bool is refused where an int is due)
+RECORD_TYPES: dict[str, tuple[type, ...]] = {
+    "suite": (str,),
+    "scenario_hash": (str,),
+    "planner": (str,),
+    "seed": (int,),
+    "episode": (int,),
+    "outcome": (str,),
+    "time": _NUMBER,
+    "optimal_time": _NUMBER,
+    "positions": (list,),
+    "distances": (list,),
+}
+OPTIONAL_TYPES: dict[str, tuple[type, ...]] = {
+    "robot": (int,),
+    "planner_name": (str,),
+    "planner_params": (dict,),
+    "training": (str, type(None)),
+    "training_run": (dict, type(None)),
+    "reason": (str, type(None)),
+    "code": (dict,),
+}
+
+
+def _malformed(rec: dict[str, Any]) -> str | None:
+    """What is wrong with a record's fields (a hand-edited file), or None."""
+    for key, types in (*RECORD_TYPES.items(), *OPTIONAL_TYPES.items()):
+        if key not in rec:
+            if key in RECORD_TYPES:
+                return f"no {key!r}"
+            continue
+        value = rec[key]
+        if isinstance(value, bool) or not isinstance(value, types):
+            allowed = " or ".join(t.__name__ for t in types)
+            return f"{key!r} is {type(value).__name__}, expected {allowed}"
+    return None
 
 
 def _truncate_torn_tail(path: Path) -> None:
@@ -374,12 +478,14 @@ def run_suite(
         # it: a learned planner would start torch's thread pool here, and a pool of forked
         # workers then deadlocks in it
         build(resolve(c.name).Params, dict(c.params), f"planner {c.label}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / RESULTS_NAME
     n_seeds = seeds if seeds is not None else scenario.protocol.seeds
     n_eps = episodes if episodes is not None else scenario.protocol.episodes
     s0 = first_seed if first_seed is not None else scenario.protocol.first_seed
+    check_counts(seeds=n_seeds, episodes=n_eps, first_seed=s0)
+    check_timeout(planner_timeout)
+    check_episode_length(scenario)
+    out = out_folder(out)
+    path = out / RESULTS_NAME
     digest = scenario.digest()
     fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
     try:
@@ -387,24 +493,35 @@ def run_suite(
     except BlockingIOError:
         os.close(fd)
         raise ResultsError(f"{path}: another run is writing to this results file") from None
-    _write_manifest(out, scenario)
-    _truncate_torn_tail(path)
-    have = done_keys(read_results(path), digest)
-    jobs = [
+    try:
+        _write_manifest(out, scenario, {c.label: (s0, n_seeds, n_eps) for c in choices})
+        _truncate_torn_tail(path)
+        have = done_keys(read_results(path), digest)
+    except BaseException:
+        os.close(fd)
+        raise
+    index = {c.label: p for p, c in enumerate(choices)}
+    done = {
+        (index[label], s, k)
+        for label, s, k in have
+        if label in index and s0 <= s < s0 + n_seeds and 0 <= k < n_eps
+    }
+    # generated as they are played: a run of 10^9 episodes needs no list of them
+    jobs = (
         Job(p, s, k)
-        for p, c in enumerate(choices)
+        for p in range(len(choices))
         for s in range(s0, s0 + n_seeds)
         for k in range(n_eps)
-        if (c.label, s, k) not in have
-    ]
+        if (p, s, k) not in done
+    )
     total = len(choices) * n_seeds * n_eps
     workers = workers or os.cpu_count() or 1
-    bar = _progress(total, total - len(jobs), progress, f"{scenario.name}")
+    bar = _progress(total, len(done), progress, f"{scenario.name}")
     try:
         stream = (
-            execute(scenario, choices, jobs, planner_timeout, address)
+            execute(scenario, choices, list(jobs), planner_timeout, address)
             if execute is not None
-            else _execute(scenario, choices, jobs, workers, planner_timeout)
+            else _execute(scenario, choices, jobs, workers, planner_timeout, close_fds=(fd,))
         )
         for records in stream:
             blob = b"".join(json.dumps(r, separators=(",", ":")).encode() + b"\n" for r in records)
@@ -431,76 +548,43 @@ def _ray_executor() -> Any:
 def _execute(
     scenario: Scenario,
     choices: list[PlannerChoice],
-    jobs: list[Job],
+    jobs: Iterable[Job],
     workers: int,
     timeout: float | None,
+    close_fds: Sequence[int] = (),
 ) -> Iterator[list[dict[str, Any]]]:
-    """Play ``jobs`` and yield each one's records as it finishes.
+    """Play ``jobs`` in child processes and yield each one's records as it finishes.
 
-    A worker process that dies (a segfault in a plugin, a kill) breaks the pool. The pool is
-    replaced; the episodes that were running then are suspects and are played again one at a
-    time, each in a pool of its own, so that the one that kills its worker is found. A
-    suspect that kills its worker again is recorded as ``planner_error``; the others go on.
+    Each episode is played in a child of :mod:`crowdbench.pool`, with one worker as with
+    many: a planner that raises or exits ends its episode as ``planner_error`` (the child
+    records it), one whose call outlasts ``timeout`` is killed by the parent and so recorded,
+    and an episode whose worker dies (a segfault in a plugin, ``os._exit``, a kill) is played
+    again in a fresh worker, then recorded as ``planner_error`` if it kills that one too.
     """
-    if not jobs:
-        return
-    spec = scenario.to_dict()
     code = code_version()
-    if workers <= 1:
-        _init_worker(spec, choices, code, timeout=timeout)
-        for job in jobs:
-            yield _play(job)
-        return
-    ctx = mp.get_context("fork")  # workers start at once; scripts need no __main__ guard
-    pending = dict.fromkeys(jobs)
-    deaths: dict[Job, int] = {}
-    suspects: list[Job] = []
-    while pending:
-        batch, n = (suspects[:1], 1) if suspects else (list(pending), workers)
-        running = ctx.Array("q", [-1] * (3 * n), lock=False)  # slot -> job a worker is playing
-        slots = ctx.Value("i", 0)
-        with ProcessPoolExecutor(
-            n, mp_context=ctx, initializer=_init_worker,
-            initargs=(spec, choices, code, running, slots, timeout),
-        ) as pool:
-            futures = {pool.submit(_play, job): job for job in batch}
-            try:
-                yield from _drain(futures, pending, suspects)
-            except BrokenProcessPool:
-                hit = {
-                    Job(int(running[3 * i]), int(running[3 * i + 1]), int(running[3 * i + 2]))
-                    for i in range(n)
-                    if running[3 * i] >= 0
-                }
-                for job in [j for j in batch if j in hit and j in pending]:
-                    deaths[job] = deaths.get(job, 0) + 1
-                    if deaths[job] >= MAX_WORKER_DEATHS:
-                        del pending[job]
-                        if job in suspects:
-                            suspects.remove(job)
-                        yield _lost_records(scenario, choices[job.planner], job, code)
-                    elif job not in suspects:
-                        suspects.append(job)
+    known: dict[int, dict[str, Any]] = {}  # planner index -> identity its worker reported
 
+    def on_info(info: Any) -> None:
+        known[info[0]] = info[1]
 
-def _drain(
-    futures: dict[Any, Job], pending: dict[Job, None], suspects: list[Job]
-) -> Iterator[list[dict[str, Any]]]:
-    """Yield finished jobs' records; on any error but a dead worker, cancel the rest at once."""
-    try:
-        for fut in as_completed(futures):
-            job = futures[fut]
-            records = fut.result()
-            del pending[job]
-            if job in suspects:
-                suspects.remove(job)
-            yield records
-    except BrokenProcessPool:
-        raise
-    except BaseException:
-        for fut in futures:
-            fut.cancel()  # the pool's shutdown must not wait for thousands of queued episodes
-        raise
+    results = pool.play_all(
+        jobs,
+        _worker_setup(scenario, choices, code),
+        workers=workers,
+        timeout=timeout,
+        max_deaths=MAX_WORKER_DEATHS,
+        on_info=on_info,
+        close_fds=close_fds,
+    )
+    for job, result in results:
+        assert isinstance(job, Job)
+        if isinstance(result, _Fatal):
+            raise ConfigError(result.message)
+        if isinstance(result, pool.Lost):
+            choice = choices[job.planner]
+            yield failed_records(scenario, choice, job, code, result.reason, known.get(job.planner))
+        else:
+            yield result
 
 
 def _record_head(
@@ -528,16 +612,29 @@ def _record_head(
     }
 
 
-def _lost_records(
-    scenario: Scenario, choice: PlannerChoice, job: Job, code: dict[str, str]
+def failed_records(
+    scenario: Scenario,
+    choice: PlannerChoice,
+    job: Job,
+    code: dict[str, str],
+    reason: str,
+    identity: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
-    """Records for an episode whose worker died every time it was tried."""
+    """``planner_error`` records of an episode that left no track (see :func:`_execute`).
+
+    ``identity`` is what the planner's worker said the planner is (its parameters, training),
+    when it got that far; the records then join the planner's others on a leaderboard.
+    """
+    ident = identity or {"planner_params": dict(choice.params)}
     return [
         {
-            **_record_head(scenario, choice, dict(choice.params), code, job.seed, job.episode, r),
-            "training": None,
+            **_record_head(
+                scenario, choice, ident["planner_params"], code, job.seed, job.episode, r
+            ),
+            "training": ident.get("training"),
+            "training_run": ident.get("training_run"),
             "outcome": "planner_error",
-            "reason": f"worker process died {MAX_WORKER_DEATHS} times playing this episode",
+            "reason": _cut(reason),
             "time": 0.0,
             "optimal_time": math.dist(robot.start, robot.goal) / robot.v_max,
             "positions": [list(robot.start)],
@@ -547,19 +644,80 @@ def _lost_records(
     ]
 
 
-def _write_manifest(out: Path, scenario: Scenario) -> None:
-    """Keep every scenario definition a results file refers to, by hash, beside it."""
+def _write_manifest(
+    out: Path, scenario: Scenario, planned: dict[str, tuple[int, int, int]] | None = None
+) -> None:
+    """Keep every scenario definition a results file refers to, by hash, beside it.
+
+    With it, the episodes each run asked for: ``planned[label]`` lists the
+    ``(first seed, seeds, episodes)`` grids of the runs of that planner, which ``verify``
+    checks the results for.
+    """
     path = out / "scenarios.json"
     known: dict[str, Any] = {}
     if path.exists():
         try:
             known = json.loads(path.read_text())
-        except ValueError:
+            if not isinstance(known, dict):
+                raise ValueError("not a mapping")
+        except (ValueError, UnicodeDecodeError):
             raise ResultsError(f"{path}: unreadable scenario manifest") from None
-    known[scenario.digest()] = {"definition": scenario.to_dict(), "code": code_version()}
+    digest = scenario.digest()
+    grids = known.get(digest, {}).get("planned", {}) if isinstance(known.get(digest), dict) else {}
+    for label, grid in (planned or {}).items():
+        if list(grid) not in grids.setdefault(label, []):
+            grids[label].append(list(grid))
+    known[digest] = {"definition": scenario.to_dict(), "code": code_version(), "planned": grids}
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(known, indent=1, sort_keys=True))
     os.replace(tmp, path)
+
+
+MAX_EPISODE_STEPS = 1_000_000  # control steps of one episode: time_limit / dt
+MAX_PLANNER_TIMEOUT = 86_400.0  # s
+MAX_SETTINGS = 10_000  # planner settings a suite's sweeps may expand to
+
+
+def check_counts(*, seeds: int, episodes: int, first_seed: int, source: str = "run") -> None:
+    """Refuse counts beyond the suite file's own caps (``protocol``), as its YAML would be."""
+    for key, value in (("seeds", seeds), ("episodes", episodes), ("first_seed", first_seed)):
+        check_field(ProtocolSpec, key, value, source)
+
+
+def check_timeout(seconds: float | None, source: str = "planner_timeout") -> None:
+    """A planner timeout is ``None`` (no limit) or a number of seconds in ``(0, 86400]``."""
+    if seconds is None:
+        return
+    if not (isinstance(seconds, (int, float)) and 0 < seconds <= MAX_PLANNER_TIMEOUT):
+        raise ConfigError(
+            f"{source}: expected a time in (0, {MAX_PLANNER_TIMEOUT:g}] s, got {seconds!r}"
+        )
+
+
+def check_episode_length(scenario: Scenario) -> None:
+    """Refuse a suite whose episodes would never end: more than ``MAX_EPISODE_STEPS`` steps."""
+    steps = scenario.world.time_limit / scenario.world.dt
+    if steps > MAX_EPISODE_STEPS:
+        raise ConfigError(
+            f"{scenario.name}: world: time_limit / dt is {steps:.3g} steps an episode, more "
+            f"than {MAX_EPISODE_STEPS} (is dt too small?)"
+        )
+
+
+def out_folder(out: str | Path, source: str = "--out") -> Path:
+    """``out`` as a folder, created with its parents; :class:`ConfigError` if it cannot be."""
+    if not str(out).strip():
+        raise ConfigError(f"{source}: empty path (give a folder)")
+    path = Path(out)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ConfigError(f"{source} {path}: exists and is not a folder") from None
+    except NotADirectoryError:
+        raise ConfigError(f"{source} {path}: lies under a file, not a folder") from None
+    except OSError as exc:
+        raise ConfigError(f"{source} {path}: cannot create it: {exc.strerror}") from None
+    return path
 
 
 def _progress(total: int, done: int, enabled: bool, desc: str) -> Any:
@@ -595,54 +753,116 @@ def timed(fn: Any) -> tuple[Any, float]:
     return value, time.perf_counter() - t0
 
 
-COMPARED = ("outcome", "time", "positions", "distances", "reason")
+# every field a score is computed from (metrics.EpisodeRecord), and what names the row
+COMPARED = (
+    "outcome",
+    "time",
+    "optimal_time",
+    "positions",
+    "distances",
+    "reason",
+    "training",
+    "training_run",
+)
 
 
 def verify(
-    path: str | Path, *, sample: int = 20, rng_seed: int = 0
+    path: str | Path,
+    *,
+    sample: int = 20,
+    rng_seed: int = 0,
+    allow_import: Sequence[str] = (),
 ) -> tuple[int, list[str], dict[str, str]]:
-    """Play a random sample of a results file's episodes again and compare them exactly.
+    """Check a results file is complete and play a random sample of its episodes again.
 
-    Returns ``(episodes checked, one line per mismatch, code version now)``. The scenario is
-    rebuilt from the definition kept beside the results (by hash), the planner from its
-    recorded name and parameters.
+    Returns ``(episodes replayed, one line per problem, code version now)``. Problems are a
+    torn last line, an episode missing from a grid a run asked for (kept in
+    ``scenarios.json``) or from the seeds x episodes rectangle the file covers, a robot's
+    record missing or written twice, and a replayed episode whose record differs in any
+    field a score reads (:data:`COMPARED`). The scenario is rebuilt from the definition kept
+    beside the results (by hash), the planner from its recorded name and parameters; a
+    ``"pkg.mod:Class"`` planner that is not registered is imported only if ``allow_import``
+    names it (results are data, not a list of code to run).
     """
     path = Path(path)
     if path.is_dir():
         path = path / RESULTS_NAME
-    records = read_results(path)
+    problems: list[str] = []
+    records = read_results(path, warn=problems.append)
     if not records:
         raise ResultsError(f"{path}: no episodes to verify")
     manifest = load_manifest(path.parent)
-    episodes: dict[tuple, list[dict]] = {}
+    episodes: dict[tuple, dict[int, list[dict]]] = {}
     for r in records:
         key = (r["scenario_hash"], r["planner"], r["seed"], r["episode"])
-        episodes.setdefault(key, []).append(r)
-    keys = sorted(episodes, key=str)
-    pick = np.random.default_rng(rng_seed).permutation(len(keys))[: max(1, sample)]
-    problems = []
-    built: dict[tuple, tuple[CrowdSim, Planner, Scenario, PlannerChoice]] = {}
-    for i in sorted(pick):
-        digest, label, seed, k = keys[i]
-        recs = episodes[keys[i]]
+        episodes.setdefault(key, {}).setdefault(r["robot"], []).append(r)
+    for digest in sorted({k[0] for k in episodes}):
         if digest not in manifest:
             raise ResultsError(f"{path}: scenario {digest} is not in scenarios.json beside it")
-        cache_key = (digest, label)
-        if cache_key not in built:
+    problems += _completeness(episodes, manifest)
+    keys = sorted(episodes, key=str)
+    pick = np.random.default_rng(rng_seed).permutation(len(keys))[: max(1, sample)]
+    groups: dict[tuple[str, str], list[tuple]] = {}
+    for i in sorted(pick):
+        groups.setdefault(keys[i][:2], []).append(keys[i])
+    with registry.only_registered(allow_import):
+        for (digest, label), chosen in groups.items():
+            first = next(iter(episodes[chosen[0]].values()))[0]
             scenario = from_dict(manifest[digest]["definition"], f"{path} scenario {digest}")
-            choice = PlannerChoice(recs[0]["planner_name"], dict(recs[0]["planner_params"]))
-            planner = choice.build()
-            sim = CrowdSim(scenario, robot_planner=planner)
-            built[cache_key] = (sim, planner, scenario, choice)
-        sim, planner, scenario, choice = built[cache_key]
-        again = episode_record(sim, scenario, choice, planner, int(seed), int(k))
-        for old in recs:
-            new = again[int(old.get("robot", 0))]
-            for field in COMPARED:
-                if old.get(field) != new.get(field):
-                    problems.append(
-                        f"{label} seed {seed} episode {k} robot {old.get('robot', 0)}: "
-                        f"{field} differs"
-                    )
-                    break
+            choice = PlannerChoice(first["planner_name"], dict(first["planner_params"]))
+            resolve(choice.name)  # refuse an untrusted name here, before any worker starts
+            jobs = [Job(0, int(seed), int(k)) for _, _, seed, k in chosen]
+            again = _execute(scenario, [choice], jobs, 1, PLANNER_TIMEOUT)
+            for new in again:
+                head = new[0]
+                robots = episodes[(digest, label, head["seed"], head["episode"])]
+                for robot, old in sorted(robots.items()):
+                    fresh = new[robot] if 0 <= robot < len(new) else {}
+                    for field in COMPARED:
+                        if old[0].get(field) != fresh.get(field):
+                            problems.append(
+                                f"{label} seed {head['seed']} episode {head['episode']} "
+                                f"robot {robot}: {field} differs"
+                            )
+                            break
     return len(pick), problems, code_version()
+
+
+def _completeness(
+    episodes: dict[tuple, dict[int, list[dict]]], manifest: dict[str, Any]
+) -> list[str]:
+    """Episodes and robots missing or written twice (see :func:`verify`)."""
+    problems = []
+    by_row: dict[tuple[str, str], set[tuple[int, int]]] = {}
+    for (digest, label, seed, k), robots in episodes.items():
+        by_row.setdefault((digest, label), set()).add((seed, k))
+        n_robots = len(manifest[digest]["definition"].get("robots", [])) or 1
+        for robot, copies in sorted(robots.items()):
+            if len(copies) > 1:
+                problems.append(
+                    f"{label} seed {seed} episode {k} robot {robot}: recorded {len(copies)} times"
+                )
+        missing_robots = sorted(set(range(n_robots)) - set(robots))
+        if missing_robots:
+            problems.append(f"{label} seed {seed} episode {k}: robots {missing_robots} missing")
+    for (digest, label), have in sorted(by_row.items()):
+        grids = manifest[digest].get("planned", {}).get(label)
+        if grids:
+            want = {
+                (s, k) for s0, n_s, n_e in grids for s in range(s0, s0 + n_s) for k in range(n_e)
+            }
+        else:  # an older manifest: the rectangle of seeds x episodes the results span
+            seeds = [s for s, _ in have]
+            want = {
+                (s, k)
+                for s in range(min(seeds), max(seeds) + 1)
+                for k in range(max(k for _, k in have) + 1)
+            }
+        missing = sorted(want - have)
+        if missing:
+            shown = ", ".join(f"{s}:{k}" for s, k in missing[:10])
+            more = f" and {len(missing) - 10} more" if len(missing) > 10 else ""
+            problems.append(
+                f"{label}: {len(missing)} episodes missing (seed:episode {shown}{more})"
+            )
+    return problems

@@ -85,7 +85,9 @@ def test_torn_last_line_is_reported_skipped_and_repaired(tmp_path):
 
 def test_a_bad_line_in_the_middle_is_an_error(tmp_path):
     path = tmp_path / "results.jsonl"
-    path.write_text('{"kind": "episode"}\nnot json\n{"kind": "episode"}\n')
+    run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
+    good = path.read_text().splitlines()
+    path.write_text(f"{good[0]}\nnot json\n{good[1]}\n")
     with pytest.raises(ResultsError, match="line 2"):
         read_results(path)
 
