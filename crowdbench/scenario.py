@@ -69,14 +69,44 @@ class PlannerSweep:
 
 
 @dataclasses.dataclass(frozen=True)
+class RandomEnds:
+    """A robot start and goal drawn for every episode (CrowdSim's holonomic rule).
+
+    Both are uniform in the square ``[-half_width, half_width]^2``, drawn together again
+    until they are at least ``min_distance`` apart (CrowdSim ``generate_robot_humans``:
+    ``px, py, gx, gy = uniform(-arena_size, arena_size, 4)`` while ``|p - g| < 8``).
+    """
+
+    half_width: float = param(
+        6.0, unit="m", gt=0.0, le=MAX_COORD, doc="half-side of the square (CrowdSim: arena_size 6)"
+    )
+    min_distance: float = param(
+        8.0, unit="m", ge=0.0, le=2 * MAX_COORD, doc="smallest start-goal distance (CrowdSim: 8)"
+    )
+
+    def __post_init__(self) -> None:
+        # the square's diagonal bounds the distance; leave room for a draw to succeed often
+        if self.min_distance >= 2 * math.sqrt(2) * self.half_width * 0.95:
+            raise ValueError(
+                f"min_distance {self.min_distance} m leaves (almost) no start-goal pair in a "
+                f"square of half-width {self.half_width} m"
+            )
+
+
+@dataclasses.dataclass(frozen=True)
 class RobotSpec:
-    """One robot: start, goal, body and sensing (SPEC sections 1-2)."""
+    """One robot: start, goal, body and sensing (docs/definitions.md sections 1-2)."""
 
     start: tuple[float, float] = param(
         (0.0, -4.0), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="start position"
     )
     goal: tuple[float, float] = param(
         (0.0, 4.0), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="goal position"
+    )
+    random_ends: RandomEnds | None = param(
+        None,
+        doc="if set, start and goal are drawn for every episode instead (CrowdSim: "
+        "{half_width: 6, min_distance: 8}), and start/goal are ignored",
     )
     radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
     v_max: float = param(1.0, unit="m/s", gt=0.0, le=5.0, doc="speed limit")
@@ -141,6 +171,12 @@ class FlowSpec:
     enabled: bool = param(True, doc="humans get new goals instead of stopping")
     switch_period: float = param(5.0, unit="s", gt=0.0, doc="how often goals may switch")
     switch_prob: float = param(0.5, ge=0.0, le=1.0, doc="chance each human switches then")
+    on_arrival: Literal["new_goal", "respawn"] = param(
+        "new_goal",
+        doc="a human that reaches its goal gets a new goal where it stands (new_goal), or is "
+        "replaced by a freshly placed human (respawn: CrowdSim's holonomic rule; "
+        "circle_crossing only)",
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -195,11 +231,29 @@ class ProtocolSpec:
     first_seed: int = param(0, ge=0, doc="seeds are first_seed .. first_seed + S - 1")
 
 
+@dataclasses.dataclass
+class Crowd:
+    """What a layout's flow rules see of one episode: its humans and its robots' ends.
+
+    Arrays are the sim's own (humans only, in agent order); a rule reads them and returns
+    new values, it does not write into them.
+    """
+
+    positions: np.ndarray  # (H, 2) m
+    goals: np.ndarray  # (H, 2) m
+    radii: np.ndarray  # (H,) m
+    v_pref: np.ndarray  # (H,) m/s
+    fixed: np.ndarray  # (P, 2) m: every robot's start and goal
+    fixed_r: np.ndarray  # (P,) m: their robots' radii
+    walls: np.ndarray  # (S, 4) m
+
+
 @dataclasses.dataclass(frozen=True)
 class Layout:
     """Base of the scene layouts; ``type`` in YAML picks the subclass."""
 
     kind: ClassVar[str] = ""
+    can_respawn: ClassVar[bool] = False  # implements :meth:`respawn` (flow.on_arrival)
 
     def place(
         self,
@@ -223,9 +277,15 @@ class Layout:
         """
         return self.walls()
 
-    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
-        """A fresh random goal for a human at ``position`` (continuous flow)."""
+    def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
+        """A fresh random goal ``(2,)`` (m) for human ``i`` of ``crowd`` (continuous flow)."""
         raise NotImplementedError
+
+    def respawn(
+        self, rng: np.random.Generator, crowd: Crowd, i: int
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """A fresh start and goal for human ``i``, replacing it; ``None``: no clear place."""
+        raise NotImplementedError(f"layout {self.kind} cannot respawn humans")
 
     def extent(self) -> float:
         """Half-width of a square holding the whole scene (m)."""
@@ -304,52 +364,156 @@ def _crowded(what: str, i: int, n: int, tries: int = _TRIES) -> str:
 
 
 @nb.njit(cache=True)
-def _place_on_circle(
-    rng, radius, jitter, radii, fixed, fixed_r, gap, walls, tries
-):  # pragma: no cover - compiled
-    """:func:`_rejection` with :class:`CircleCrossing`'s draw, compiled: the same draws.
+def _clear_of(p, r, pos, goals, radii, n, skip, fixed, fixed_r, gap):  # pragma: no cover
+    """Whether point ``p`` keeps ``r + r_j + gap`` (m) from every agent's position and goal.
 
-    A start is ``radius (cos a, sin a)`` plus uniform noise in ``+-jitter / 2`` per axis, its
-    goal the antipode; numba's ``Generator`` methods draw NumPy's numbers from the same state
-    (tested). Returns the starts, the goals and the first human that found no clear place
-    in ``tries`` draws (-1: none).
+    The agents are the first ``n`` rows of ``pos``/``goals`` (all but row ``skip``; -1:
+    none) and the robot ends ``fixed``, which are positions and goals both: CrowdSim's
+    rejection test (``generate_circle_crossing_human``, ``update_human_goals_randomly``).
+    """
+    for j in range(n):
+        if j == skip:
+            continue
+        d = r + radii[j] + gap
+        if not math.hypot(pos[j, 0] - p[0], pos[j, 1] - p[1]) >= d:
+            return False
+        if not math.hypot(goals[j, 0] - p[0], goals[j, 1] - p[1]) >= d:
+            return False
+    for j in range(fixed.shape[0]):
+        if not math.hypot(fixed[j, 0] - p[0], fixed[j, 1] - p[1]) >= fixed_r[j] + r + gap:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def _clear_of_walls(p, r, gap, walls):  # pragma: no cover - compiled
+    """Whether point ``p`` keeps ``r + gap`` (m) from every wall segment."""
+    for j in range(walls.shape[0]):
+        ax, ay = walls[j, 0], walls[j, 1]
+        ex, ey = walls[j, 2] - ax, walls[j, 3] - ay
+        t = ((p[0] - ax) * ex + (p[1] - ay) * ey) / max(ex * ex + ey * ey, 1e-12)
+        t = min(max(t, 0.0), 1.0)
+        if not math.hypot(p[0] - (ax + t * ex), p[1] - (ay + t * ey)) >= r + gap:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def _draw_on_circle(
+    rng, radius, lo, hi, r, pos, goals, radii, n, fixed, fixed_r, gap, walls, tries
+):  # pragma: no cover - compiled
+    """One circle-crossing human of radius ``r``: its start, and whether it found a place.
+
+    A start is ``radius (cos a, sin a) + (u1, u2)``, ``a ~ U[0, 2 pi)``, ``u ~ U[lo, hi)``
+    per axis, its goal the antipode; a start is drawn again while it lies too close to one
+    of the first ``n`` humans' positions or goals or to a robot end (:func:`_clear_of`), or
+    it or its goal to a wall. numba's ``Generator`` draws NumPy's numbers from the same state.
+    """
+    s = np.empty(2)
+    g = np.empty(2)
+    for _ in range(tries):
+        a = rng.uniform(0.0, 2 * math.pi)
+        s[0] = radius * math.cos(a)
+        s[1] = radius * math.sin(a)
+        s[0] += rng.uniform(lo, hi)
+        s[1] += rng.uniform(lo, hi)
+        g[0] = -s[0]
+        g[1] = -s[1]
+        if (
+            _clear_of(s, r, pos, goals, radii, n, -1, fixed, fixed_r, gap)
+            and _clear_of_walls(s, r, gap, walls)
+            and _clear_of_walls(g, r, gap, walls)
+        ):
+            return s, True
+    return s, False
+
+
+@nb.njit(cache=True)
+def _place_on_circle(
+    rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls, tries
+):  # pragma: no cover - compiled
+    """A whole crowd, human after human, by :func:`_draw_on_circle`.
+
+    Returns the starts, the goals and the first human that found no clear place in
+    ``tries`` draws (-1: none).
     """
     n = radii.shape[0]
     starts = np.zeros((n, 2))
     goals = np.zeros((n, 2))
-    s = np.empty(2)
-    g = np.empty(2)
     for i in range(n):
-        r = radii[i]
-        placed = False
-        for _ in range(tries):
-            a = rng.uniform(0.0, 2 * math.pi)
-            s[0] = radius * math.cos(a)
-            s[1] = radius * math.sin(a)
-            s[0] += rng.uniform(-jitter / 2, jitter / 2)
-            s[1] += rng.uniform(-jitter / 2, jitter / 2)
-            g[0] = -s[0]
-            g[1] = -s[1]
-            if _placement_clear(s, g, r, starts, goals, i, radii, fixed, fixed_r, gap, walls):
-                starts[i] = s
-                goals[i] = g
-                placed = True
-                break
-        if not placed:
+        s, ok = _draw_on_circle(
+            rng, radius, lo, hi, radii[i], starts, goals, radii, i, fixed, fixed_r, gap, walls,
+            tries,
+        )  # fmt: skip
+        if not ok:
             return starts, goals, i
+        starts[i] = s
+        goals[i, 0] = -s[0]
+        goals[i, 1] = -s[1]
     return starts, goals, -1
+
+
+@nb.njit(cache=True)
+def _goal_on_circle(
+    rng, radius, width, i, pos, goals, radii, fixed, fixed_r, gap, tries
+):  # pragma: no cover - compiled
+    """A new goal for human ``i`` (CrowdSim ``update_human_goals_randomly``).
+
+    ``radius (cos a, sin a) + (u1 - 1/2, u2 - 1/2) width``, ``u ~ U[0, 1)``, drawn again while
+    it lies too close to another human's position or goal or to a robot end. Returns the
+    goal and whether it found a clear one in ``tries`` draws.
+    """
+    g = np.empty(2)
+    for _ in range(tries):
+        a = rng.random() * 2 * math.pi
+        g[0] = radius * math.cos(a) + (rng.random() - 0.5) * width
+        g[1] = radius * math.sin(a) + (rng.random() - 0.5) * width
+        if _clear_of(g, radii[i], pos, goals, radii, pos.shape[0], i, fixed, fixed_r, gap):
+            return g, True
+    return g, False
 
 
 @dataclasses.dataclass(frozen=True)
 class CircleCrossing(Layout):
-    """Humans start on a circle (jittered) and head for the antipodal point."""
+    """Humans start on a circle (with an offset) and head for the antipodal point.
+
+    CrowdSim's holonomic circle crossing (``CrowdSimVarNum``): each start and each
+    respawned human is placed by :func:`_draw_on_circle`; a goal switch draws a point of the
+    circle with CrowdSim's goal noise, clear of the others (:func:`_goal_on_circle`).
+    """
 
     kind: ClassVar[str] = "circle_crossing"
+    can_respawn: ClassVar[bool] = True
     radius: float = param(4.0, unit="m", gt=0.0, le=500.0, doc="circle radius")
-    jitter: float = param(
-        1.0, unit="m", ge=0.0, le=10.0, doc="start noise, uniform in +-jitter/2 (CrowdNav: 1.0)"
+    start_noise: tuple[float, float] = param(
+        (0.0, 2.0),
+        unit="m",
+        ge=-10.0,
+        le=10.0,
+        doc="a start is offset by u ~ U[lo, hi) per axis (CrowdSim: [0, 2), which leans toward "
+        "+x, +y; CrowdNav's original: [-0.5, 0.5))",
     )
-    gap: float = param(0.2, unit="m", ge=0.0, le=10.0, doc="minimum free space between starts")
+    goal_noise: float = param(
+        1.0,
+        unit="m",
+        ge=0.0,
+        le=10.0,
+        doc="width of the per-axis uniform noise of a switched goal for a 1 m/s human, scaled "
+        "by v_pref / (1 m/s) as CrowdSim scales it",
+    )
+    gap: float = param(
+        0.25,
+        unit="m",
+        ge=0.0,
+        le=10.0,
+        doc="free space a placed start or new goal keeps from others' positions and goals "
+        "(CrowdSim: its discomfort_dist 0.25)",
+    )
+
+    def __post_init__(self) -> None:
+        lo, hi = self.start_noise
+        if lo >= hi:
+            raise ValueError(f"start_noise: low {lo} must be below high {hi}")
 
     def place(
         self,
@@ -359,16 +523,16 @@ class CircleCrossing(Layout):
         fixed_r: np.ndarray,
         walls: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Starts on the circle with noise; goals antipodal (CrowdNav's generator).
+        """Starts on the circle with CrowdSim's offset; goals antipodal.
 
-        The draws and redraws are :func:`_rejection`'s, in one compiled call
-        (:func:`_place_on_circle`): the training env places a crowd at every reset.
+        The draws and redraws in one compiled call (:func:`_place_on_circle`): the training
+        env places a crowd at every reset.
         """
         n = len(radii)
         starts, goals, failed = _place_on_circle(
             rng,
             self.radius,
-            self.jitter,
+            *self.start_noise,
             np.asarray(radii, dtype=float),
             np.ascontiguousarray(fixed, dtype=float).reshape(-1, 2),
             np.asarray(fixed_r, dtype=float),
@@ -380,15 +544,54 @@ class CircleCrossing(Layout):
             raise ConfigError(_crowded(self.kind, failed, n))
         return starts, goals
 
-    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
-        """A random point of the circle (with the start jitter)."""
-        a = rng.uniform(0.0, 2 * math.pi)
-        p = self.radius * np.array([math.cos(a), math.sin(a)])
-        return p + rng.uniform(-self.jitter / 2, self.jitter / 2, size=2)
+    def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
+        """A point of the circle with CrowdSim's goal noise, clear of the others.
+
+        A human for whom no clear goal turns up in ``_TRIES`` draws keeps its goal.
+        """
+        goal, ok = _goal_on_circle(
+            rng,
+            self.radius,
+            self.goal_noise * float(crowd.v_pref[i]),
+            i,
+            crowd.positions,
+            crowd.goals,
+            crowd.radii,
+            crowd.fixed,
+            crowd.fixed_r,
+            self.gap,
+            _TRIES,
+        )
+        return goal if ok else crowd.goals[i].copy()
+
+    def respawn(
+        self, rng: np.random.Generator, crowd: Crowd, i: int
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """A freshly placed human in place of human ``i`` (CrowdSim's rule on arrival).
+
+        Placed as at the start of an episode, clear of every human (the one it replaces
+        included, as in CrowdSim) and of the robots' starts and goals.
+        """
+        start, ok = _draw_on_circle(
+            rng,
+            self.radius,
+            *self.start_noise,
+            float(crowd.radii[i]),
+            crowd.positions,
+            crowd.goals,
+            crowd.radii,
+            crowd.positions.shape[0],
+            crowd.fixed,
+            crowd.fixed_r,
+            self.gap,
+            crowd.walls,
+            _TRIES,
+        )
+        return (start, -start) if ok else None
 
     def extent(self) -> float:
-        """Circle radius plus a margin."""
-        return self.radius + 6.0
+        """Circle radius plus the largest offset and a margin."""
+        return self.radius + max(abs(v) for v in self.start_noise) + 6.0
 
     def capacity(self, max_radius: float) -> int:
         """How many discs of ``max_radius`` fit around the circle with ``gap`` between them."""
@@ -422,9 +625,9 @@ class SquareCrossing(Layout):
 
         return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
-    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+    def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
         """A random point in the half the human is not in."""
-        return self._side_point(rng, -1.0 if position[0] > 0 else 1.0)
+        return self._side_point(rng, -1.0 if crowd.positions[i, 0] > 0 else 1.0)
 
     def extent(self) -> float:
         """Half the square plus a margin."""
@@ -459,9 +662,9 @@ class TwoZones(Layout):
 
         return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
-    def new_goal(self, rng: np.random.Generator, position: np.ndarray) -> np.ndarray:
+    def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
         """A point in the other zone."""
-        return self._zone_point(rng, -1.0 if position[1] > 0 else 1.0)
+        return self._zone_point(rng, -1.0 if crowd.positions[i, 1] > 0 else 1.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -638,6 +841,7 @@ class Scenario:
     def extent(self) -> float:
         """Half-width of the square that bounds every position of the suite (m)."""
         pts = [abs(v) for r in self.robots for v in (*r.start, *r.goal)]
+        pts += [r.random_ends.half_width for r in self.robots if r.random_ends is not None]
         pts += [abs(v) for v in np.ravel(self.segments())]
         return float(max([self.layout.extent(), *[p + 6.0 for p in pts]]))
 
@@ -699,8 +903,7 @@ def generate_episode(spec: Scenario, seed: int, k: int) -> Episode:
             vmax.append(np.full(group.count, group.v_pref))
     h_radii = np.concatenate(radii) if radii else np.zeros(0)
     h_vmax = np.concatenate(vmax) if vmax else np.zeros(0)
-    r_start = np.array([r.start for r in spec.robots], dtype=float).reshape(-1, 2)
-    r_goal = np.array([r.goal for r in spec.robots], dtype=float).reshape(-1, 2)
+    r_start, r_goal = robot_ends(spec, rng)
     r_radii = np.array([r.radius for r in spec.robots], dtype=float)
     fixed = np.concatenate([r_start, r_goal])
     fixed_r = np.concatenate([r_radii, r_radii])
@@ -718,6 +921,39 @@ def generate_episode(spec: Scenario, seed: int, k: int) -> Episode:
         segments=walls,
         flow_seed=np.random.SeedSequence([seed, k, 1]),
     )
+
+
+def robot_ends(spec: Scenario, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Every robot's start and goal ``(R, 2)`` (m) for one episode, drawn first from ``rng``.
+
+    A robot with ``random_ends`` draws both (CrowdSim's holonomic rule, :class:`RandomEnds`)
+    until they are far enough apart and its start does not overlap an earlier robot's start
+    or goal; the others keep their fixed ends and draw nothing, so that a suite of fixed
+    robots generates the same episodes as before the option existed.
+    """
+    starts = np.array([r.start for r in spec.robots], dtype=float).reshape(-1, 2)
+    goals = np.array([r.goal for r in spec.robots], dtype=float).reshape(-1, 2)
+    for i, robot in enumerate(spec.robots):
+        ends = robot.random_ends
+        if ends is None:
+            continue
+        for _ in range(_TRIES):
+            px, py, gx, gy = rng.uniform(-ends.half_width, ends.half_width, 4)
+            if math.hypot(px - gx, py - gy) < ends.min_distance:
+                continue
+            # no start or goal on an earlier robot's start or goal
+            clear = all(
+                math.hypot(x - q[0], y - q[1]) >= robot.radius + spec.robots[j].radius
+                for j in range(i)
+                for q in (starts[j], goals[j])
+                for x, y in ((px, py), (gx, gy))
+            )
+            if clear:
+                starts[i], goals[i] = (px, py), (gx, gy)
+                break
+        else:
+            raise ConfigError(f"robots[{i}].random_ends: no clear start and goal in {_TRIES} draws")
+    return starts, goals
 
 
 def from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
@@ -754,8 +990,15 @@ def _check(spec: Scenario, source: str) -> None:
             )
     for i, a in enumerate(spec.robots):
         for j, b in enumerate(spec.robots[:i]):
-            if math.dist(a.start, b.start) < a.radius + b.radius:
+            fixed = a.random_ends is None and b.random_ends is None
+            if fixed and math.dist(a.start, b.start) < a.radius + b.radius:
                 raise ConfigError(f"{source}: robots[{i}].start: overlaps robots[{j}].start")
+    if spec.flow.enabled and spec.flow.on_arrival == "respawn" and not spec.layout.can_respawn:
+        respawning = [k for k, cls in LAYOUTS.items() if cls.can_respawn]
+        raise ConfigError(
+            f"{source}: flow.on_arrival: layout {spec.layout.kind} cannot respawn humans "
+            f"(layouts that can: {', '.join(respawning)})"
+        )
     if spec.world.dt * 1e-3 > spec.world.time_limit:
         raise ConfigError(f"{source}: world.time_limit: shorter than one step")
     _check_planners(spec, source)

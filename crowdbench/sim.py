@@ -28,12 +28,11 @@ from crowdbench.observation import ObservationShape, observe, observe_batch
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 from crowdbench.reward import reward_terms
-from crowdbench.scenario import Episode, PlannerRef, Scenario
+from crowdbench.scenario import Crowd, Episode, PlannerRef, Scenario
 from crowdbench.world import World, step_worlds, swept_distances_batch
 from crowdbench.world import stack_batch as _stack
 
 DEFAULT_HUMAN_RANGE = 5.0  # m: a human's sensing range when neither group nor planner says
-DEFAULT_MAX_NEIGHBORS = 10
 DEFAULT_MAX_OBSTACLES = 16
 
 
@@ -202,7 +201,8 @@ class CrowdSim:
             ref = members[0][1]
             planner = make_planner(ref.name, **ref.params) if isinstance(ref, PlannerRef) else ref
             wants = planner.sensing() if planner is not None else Sensing()
-            senses = [_sensing(wants, sense, robot) for _, _, _, sense, robot in members]
+            others = self.n_agents - 1
+            senses = [_sensing(wants, sense, robot, others) for _, _, _, sense, robot in members]
             groups.append(
                 Group(
                     key=key,
@@ -320,23 +320,57 @@ class CrowdSim:
         return _step_sims([self], np.asarray(desired)[None])[0]
 
     def _flow(self, arrived: np.ndarray, n_arrived: int) -> None:
-        """Continuous flow (SPEC 2): new goals on arrival, and random switches every period.
+        """Continuous flow (docs/definitions.md section 2), in CrowdSim's order.
 
-        ``arrived``: ``(H,)`` which humans are within their radius of their goal now.
+        Every switch period each human, with probability ``switch_prob``, gets a new goal
+        (:meth:`Layout.new_goal`); then every human within its radius of its goal, the goal
+        it has now, gets a new goal or is replaced by a freshly placed human
+        (``flow.on_arrival``). ``arrived``: ``(H,)`` which humans were within their radius of
+        their goal before the switch.
         """
         flow = self.scenario.flow
         if not flow.enabled:
             return
-        if self.t_step % self._switch_period == 0:
+        switch = self.t_step % self._switch_period == 0
+        if not switch and not n_arrived:
+            return
+        n_r = self.n_robots
+        crowd = self._crowd()
+        layout = self.scenario.layout
+        arrived = np.array(arrived, dtype=bool)
+        if switch:
             # one draw per human at every switch time, whatever the state: the stream of draws
             # never depends on what the robot did
-            arrived = arrived | (self.flow_rng.random(len(arrived)) < flow.switch_prob)
-        elif not n_arrived:
-            return
-        pos = self.world.positions[self.n_robots :]
-        layout = self.scenario.layout
+            switching = self.flow_rng.random(len(arrived)) < flow.switch_prob
+            for j in np.flatnonzero(switching):
+                self.goals[n_r + j] = layout.new_goal(self.flow_rng, crowd, int(j))
+                arrived[j] = np.hypot(*(crowd.goals[j] - crowd.positions[j])) <= crowd.radii[j]
         for j in np.flatnonzero(arrived):
-            self.goals[self.n_robots + j] = layout.new_goal(self.flow_rng, pos[j])
+            if flow.on_arrival == "respawn":
+                placed = layout.respawn(self.flow_rng, crowd, int(j))
+                if placed is None:  # no clear place now: it tries again at the next step
+                    continue
+                start, goal = placed
+                self.world.place(n_r + int(j), start)
+                self.goals[n_r + j] = goal
+                self.headings[n_r + j] = np.arctan2(goal[1] - start[1], goal[0] - start[0])
+            else:
+                self.goals[n_r + j] = layout.new_goal(self.flow_rng, crowd, int(j))
+
+    def _crowd(self) -> Crowd:
+        """The humans' state and the robots' ends, as the layout's flow rules read them."""
+        n_r = self.n_robots
+        assert self.episode is not None
+        ep = self.episode
+        return Crowd(
+            positions=self.world.positions[n_r:],
+            goals=self.goals[n_r:],
+            radii=self.radii[n_r:],
+            v_pref=self.v_max[n_r:],
+            fixed=np.concatenate([ep.positions[:n_r], ep.goals[:n_r]]),
+            fixed_r=np.concatenate([ep.radii[:n_r], ep.radii[:n_r]]),
+            walls=self.world.segments,
+        )
 
     def planner_params(self) -> dict[str, dict]:
         """Parameters of every planner in the scene, by group key."""
@@ -670,12 +704,16 @@ def _check_batch(sims: Sequence[CrowdSim]) -> CrowdSim:
     return ref
 
 
-def _sensing(wants: Sensing, asked: tuple, robot: bool) -> tuple[float, int, int]:
+def _sensing(
+    wants: Sensing, asked: tuple, robot: bool, others: int
+) -> tuple[float, int, int]:
     """Range, K and M of one agent from what the scenario asks and its planner wants.
 
-    A robot always senses within its own range (SPEC section 1: 5 m), taking K and M from
-    its planner where the planner says; a human takes the scenario's values where given,
-    else its planner's (ORCA: its neighbour distance), else the module defaults.
+    A robot always senses within its own range (docs/definitions.md section 1: 5 m), taking
+    K and M from its planner where the planner says; a human takes the scenario's values
+    where given, else its planner's (ORCA: its neighbour distance), else the module
+    defaults: 5 m, and every one of the ``others`` agents of the scene as a neighbour (as
+    CrowdSim's humans observe the whole crowd).
     """
     rng, k, m = asked
     if robot:
@@ -686,7 +724,7 @@ def _sensing(wants: Sensing, asked: tuple, robot: bool) -> tuple[float, int, int
         )
     return (
         float(_first(rng, wants.range, DEFAULT_HUMAN_RANGE)),
-        int(_first(k, wants.max_neighbors, DEFAULT_MAX_NEIGHBORS)),
+        int(_first(k, wants.max_neighbors, others)),
         int(_first(m, wants.max_obstacles, DEFAULT_MAX_OBSTACLES)),
     )
 

@@ -157,6 +157,21 @@ class World:
         assert self._native is not None
         lib.cpShapeSetFilter(self._native.shapes[index], _NO_COLLISION)
 
+    def place(self, index: int, position: np.ndarray) -> None:
+        """Move agent ``index`` to ``position`` (m) at rest: a new human in the crowd.
+
+        The body keeps its shape and its place in the space (so the contact order of the
+        others does not change); only its position and velocity are set.
+        """
+        assert self._native is not None
+        body = self._native.discs[index]
+        x, y = float(position[0]), float(position[1])
+        lib.cpBodySetPosition(body, (x, y))
+        lib.cpBodySetVelocity(body, (0.0, 0.0))
+        self.positions[index] = (x, y)
+        self.velocities[index] = 0.0
+        self._last_desired[index] = 0.0
+
     def step(self, desired: np.ndarray) -> np.ndarray:
         """Advance one control step holding ``desired`` velocities ``(A, 2)`` (m/s).
 
@@ -351,6 +366,7 @@ class _Native:
             lib.cpSpaceAddBody(space, body)
             discs.append(body)
         self.bodies.extend(discs)
+        self.discs = discs  # the discs' bodies, in agent order
         for body, r in zip(discs, radii.tolist(), strict=True):
             self.shapes.append(lib.cpCircleShapeNew(body, r, (0.0, 0.0)))
             lib.cpSpaceAddShape(space, self.shapes[-1])
@@ -369,7 +385,7 @@ class _Native:
             lib.cpShapeFree(shape)
         for body in self.bodies:
             lib.cpBodyFree(body)
-        self.shapes, self.walls, self.bodies = [], [], []
+        self.shapes, self.walls, self.bodies, self.discs = [], [], [], []
 
     def __del__(self) -> None:
         self.free()

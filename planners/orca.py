@@ -51,23 +51,38 @@ _EPS = np.float32(0.00001)  # RVO_EPSILON = 0.00001F
 _INF = np.float32(np.inf)
 
 
+# CrowdSim's ORCA inflates every radius by 0.01 m plus its ``safety_space`` of 0.15 m
+# (crowd_nav/policy/orca.py: ``radius + 0.01 + self.safety_space``, for itself and for every
+# agent it avoids): the ORCA agents of CrowdNav and CrowdNav++ plan 0.32 m of clearance per pair.
+CROWDSIM_INFLATION = 0.16  # m
+# RVO2's own agents, as its examples and pyrvo build them: no inflation, 10 neighbours
+RVO2_PLAIN: dict[str, Any] = {"radius_inflation": 0.0, "max_neighbors": 10}
+_ALL = np.iinfo(np.int32).max  # the kernel's max_neighbors when every observed one is avoided
+
+
 @dataclasses.dataclass(frozen=True)
 class ORCAParams:
-    """Parameters of ORCA, RVO2's agent parameters plus the reciprocal share.
+    """Parameters of ORCA: RVO2's agent parameters, CrowdSim's inflation, the reciprocal share.
 
-    The defaults are SPEC section 7's (RVO2's example values): neighbours within 10 m, at most
-    10 of them, a 5 s horizon for agents and for obstacles. Each agent takes half of the
-    avoidance (``responsibility`` 0.5), as RVO2 does, which is right when every agent runs
-    ORCA, and no ``safety_margin``, so that humans are RVO2 agents exactly. The robot of the
-    invisible-robot suites must take all of the avoidance (:class:`ORCAFullParams`).
-    ``max_obstacles`` 16 holds the walls of the shipped scenes around any agent; RVO2 itself
-    has no cap (an agent then ignores walls beyond the 16 nearest).
+    The defaults are ORCA as CrowdSim (the CrowdNav / CrowdNav++ simulator) runs it, for its
+    humans and for its ORCA robot (docs/definitions.md, sections 2 and 7): neighbours within
+    10 m, every one of them avoided (CrowdSim sets ``max_neighbors`` to the number of humans),
+    5 s horizons for agents and walls, each agent's radius and each neighbour's inflated by
+    ``radius_inflation`` = 0.16 m, and half of each avoidance taken (``responsibility`` 0.5),
+    as RVO2 does. ``ORCA(**RVO2_PLAIN)`` is RVO2's agent exactly (no inflation, at most 10
+    neighbours), bit for bit (``tests/test_orca.py``). ``max_obstacles`` 16 holds the walls of
+    the shipped scenes around any agent; RVO2 itself has no cap.
     """
 
     neighbor_dist: float = param(
         10.0, doc="centre distance within which neighbours are taken into account", unit="m", gt=0.0
     )
-    max_neighbors: int = param(10, doc="how many of the nearest neighbours are avoided", ge=0)
+    max_neighbors: int | None = param(
+        None,
+        doc="how many of the nearest observed neighbours are avoided (null: every one, as "
+        "CrowdSim does; RVO2's examples: 10)",
+        ge=0,
+    )
     time_horizon: float = param(
         5.0, doc="horizon over which collisions with other agents are avoided", unit="s", gt=0.0
     )
@@ -80,8 +95,20 @@ class ORCAParams:
         gt=0.0,
         le=1.0,
     )
+    radius_inflation: float = param(
+        CROWDSIM_INFLATION,
+        doc="added to this agent's radius and to every neighbour's inside ORCA (CrowdSim: "
+        "0.01 + safety_space 0.15; 0 for RVO2's agents)",
+        unit="m",
+        ge=0.0,
+        le=5.0,
+    )
     safety_margin: float = param(
-        0.0, doc="added to the agent's radius in every avoidance constraint", unit="m", ge=0.0
+        0.0,
+        doc="added to this agent's radius only, in every avoidance constraint",
+        unit="m",
+        ge=0.0,
+        le=5.0,
     )
     max_obstacles: int = param(
         16, doc="how many of the nearest wall segments are observed and avoided", ge=0
@@ -124,15 +151,16 @@ class ORCA(Planner):
         # the kernel's scalar arguments, float32 as RVO2 stores them
         self._constants = (
             np.float32(p.neighbor_dist),
-            p.max_neighbors,
+            _ALL if p.max_neighbors is None else p.max_neighbors,
             np.float32(p.time_horizon),
             np.float32(p.time_horizon_obst),
             np.float32(p.responsibility),
+            np.float32(p.radius_inflation),
             np.float32(p.safety_margin),
         )
 
     def sensing(self) -> Sensing:
-        """RVO2's neighbourhood: ``max_neighbors`` agents within ``neighbor_dist``."""
+        """RVO2's neighbourhood: ``max_neighbors`` agents (null: all) within ``neighbor_dist``."""
         p = self.params
         return Sensing(
             range=p.neighbor_dist, max_neighbors=p.max_neighbors, max_obstacles=p.max_obstacles
@@ -194,6 +222,7 @@ def orca_velocities(
     time_horizon: np.float32,
     time_horizon_obst: np.float32,
     responsibility: np.float32,
+    radius_inflation: np.float32,
     safety_margin: np.float32,
     time_step: np.float32,
     out: np.ndarray,
@@ -219,7 +248,9 @@ def orca_velocities(
         vx = velocity[r, 0]
         vy = velocity[r, 1]
         max_speed = v_max[r, 0]
-        rad = radius[r, 0] + safety_margin
+        # RVO2's radius of this agent: inflated as CrowdSim adds it (an RVO2 radius), then the
+        # margin that only this agent keeps
+        rad = (radius[r, 0] + radius_inflation) + safety_margin
 
         # Obstacle neighbours: KdTree::queryObstacleTreeRecursive keeps an edge only when the
         # agent is on its right (leftOf < 0) and its line is in range; insertObstacleNeighbor
@@ -284,7 +315,7 @@ def orca_velocities(
                 continue  # RVO2 avoids only the neighbours within neighbor_dist
             rvx = vx - nbr_vel[r, k, 0]
             rvy = vy - nbr_vel[r, k, 1]
-            combined = rad + nbr_rad[r, k]
+            combined = rad + (nbr_rad[r, k] + radius_inflation)
             combined_sq = combined * combined
             if dist_sq > combined_sq:
                 # No collision: w is the vector from the cut-off centre to the relative velocity

@@ -1,7 +1,7 @@
 # Corridor with a bidirectional flow: 10 ORCA humans in a 3 m wide, 14 m long corridor.
 name: corridor
 description: >-
-  Corridor: two walls 3 m apart and 16 m long; 10 humans driven by ORCA walk from one end to
+  Corridor: two walls 3 m apart and 16 m long; 10 humans driven by CrowdSim's ORCA (radii inflated by 0.16 m, every other human avoided) walk from one end to
   the other, both ways, with continuous flow; the robot goes up the corridor from (0, -5) to
   (0, 5) against half of the crowd.
 layout:

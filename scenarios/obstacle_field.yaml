@@ -3,7 +3,7 @@ name: obstacle_field
 description: >-
   Static obstacles field: 6 axis-aligned boxes (sides 0.4 to 1.2 m) are scattered in a 10 m
   square, anew for every episode and kept 1 m clear of the robot's start and goal; 12 humans
-  driven by ORCA cross the square side to side among them, with continuous flow; the robot
+  driven by CrowdSim's ORCA (radii inflated by 0.16 m) cross the square side to side among them, with continuous flow; the robot
   goes from (0, -4) to (0, 4).
 layout:
   type: obstacle_field

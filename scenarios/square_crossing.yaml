@@ -1,7 +1,7 @@
 # Square crossing (CrowdNav's second scene): 20 ORCA humans cross a 10 m square side to side.
 name: square_crossing
 description: >-
-  Square crossing: 20 humans driven by ORCA start in one half of a 10 m square and cross to a
+  Square crossing: 20 humans driven by CrowdSim's ORCA (radii inflated by 0.16 m, every other human avoided) start in one half of a 10 m square and cross to a
   random point of the other half, with continuous flow; the robot goes from (0, -4) to (0, 4),
   across their paths.
 layout:

@@ -173,10 +173,11 @@ def test_swept_collision_through_the_env():
 
 def test_rewards_follow_spec_section_5():
     env = crowdbench.parallel_env(with_humans("low_density"))
-    env.reset(seed=0)
-    _, rew, _, _, info = env.step({"robot_0": np.array([0.0, 1.0])})
+    obs, _ = env.reset(seed=0)
+    to_goal = obs["robot_0"]["goal"] - obs["robot_0"]["position"]  # a random end, 8 m or more
+    _, rew, _, _, info = env.step({"robot_0": to_goal / np.linalg.norm(to_goal)})
     terms = info["robot_0"]["reward_terms"]
-    assert np.isclose(terms["progress"], 0.25)  # 1 m/s toward the goal for 0.25 s, c = 1
+    assert np.isclose(terms["progress"], 0.25, atol=1e-6)  # 1 m/s to the goal for 0.25 s, c = 1
     assert np.isclose(rew["robot_0"], terms["total"])
 
 

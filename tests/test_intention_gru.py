@@ -11,6 +11,7 @@ from conftest import TINY_MODEL as TINY
 from rsl_rl.utils import split_and_pad_trajectories
 from tensordict import TensorDict
 
+from crowdbench.registry import make_planner
 from planners.intention_gru import IntentionGRU, IntentionGRUTraj
 from planners.intention_gru.model import (
     INPUT_KEYS,
@@ -261,6 +262,16 @@ def test_shipped_checkpoint_meets_its_budget_and_reaches_goals(path, tmp_path):
     assert path.with_name(f"{path.stem}_curves.png").stat().st_size > 0
     planner = f"{name}:density={density}"
     suite = resolve_scenario(f"{density}_density")
+    policy = make_planner(name, density=density)
+    if info["scenario_hash"] != suite.digest():
+        # trained on an earlier definition of its suite: the leaderboard must say so, and its
+        # own suite is no longer the crowd it learned, so reaching goals there is not asked
+        assert policy.training_run.get("earlier_crowd") is True
+        pytest.skip(
+            f"{path.stem} was trained on an earlier {suite.name} (hash {info['scenario_hash']}, "
+            f"now {suite.digest()}): it is retrained on the current one"
+        )
+    assert "earlier_crowd" not in policy.training_run
     # low density: both policies succeed in about 90-100 % of episodes, so 5 of 6; high density
     # is far harder for every planner (the best baseline succeeds in about 15 %, the policies
     # trained there in 8-27 % of episodes), so at least 1 of 60: a policy that succeeds in 8 %

@@ -8,7 +8,7 @@ import pytest
 from crowdbench.config import ConfigError
 from crowdbench.observation import observe
 from crowdbench.planner import preferred_velocity
-from planners.orca import ORCA, ORCAFull
+from planners.orca import CROWDSIM_INFLATION, ORCA, RVO2_PLAIN, ORCAFull
 
 DT = 0.25
 F32 = np.float32
@@ -38,7 +38,7 @@ def observe_all(planner, pos, vel, goal, v_max, radius, segments=None):
         radius,
         np.arange(n),
         np.full(n, sensing.range, F32),
-        sensing.max_neighbors,
+        n - 1 if sensing.max_neighbors is None else sensing.max_neighbors,  # None: all
         segments=segments,
         max_obstacles=sensing.max_obstacles,
     )
@@ -58,19 +58,24 @@ def simulate(planner, pos, goal, radius, v_max, steps, segments=None):
 
 
 def simulate_rvo2(planner, pos, goal, radius, v_max, steps, segments=None):
-    """The same scene in RVO2, each segment a 2-vertex obstacle, same preferred velocities."""
+    """The same scene in RVO2, each segment a 2-vertex obstacle, same preferred velocities.
+
+    Radii are inflated as CrowdSim inflates them before it hands them to RVO2 (in float32, as
+    RVO2 stores them), and ``max_neighbors`` None is every agent, as CrowdSim sets it.
+    """
     pyrvo = pytest.importorskip("pyrvo")
     p = planner.params
     sim = pyrvo.RVOSimulator()
     sim.set_time_step(DT)
-    for i in range(pos.shape[0]):
+    n = pos.shape[0]
+    for i in range(n):
         sim.add_agent(
             pos[i].tolist(),
             p.neighbor_dist,
-            p.max_neighbors,
+            n if p.max_neighbors is None else p.max_neighbors,
             p.time_horizon,
             p.time_horizon_obst,
-            float(radius[i]),
+            float(F32(radius[i]) + F32(p.radius_inflation)),
             float(v_max[i]),
             (0.0, 0.0),
         )
@@ -99,10 +104,11 @@ def assert_bit_equal(ours, ref):
     )
 
 
+@pytest.mark.parametrize("params", [{}, RVO2_PLAIN], ids=["crowdsim", "rvo2_plain"])
 @pytest.mark.parametrize(("n", "steps"), [(5, 200), (20, 200), (100, 100)])
-def test_circle_scenes_match_rvo2_bit_for_bit(n, steps):
+def test_circle_scenes_match_rvo2_bit_for_bit(n, steps, params):
     pos, goal, radius, v_max = circle_scene(n, seed=n)
-    planner = ORCA()
+    planner = ORCA(**params)
     ours = simulate(planner, pos, goal, radius, v_max, steps)
     assert_bit_equal(ours, simulate_rvo2(planner, pos, goal, radius, v_max, steps))
     # the scene exercised avoidance: velocities left the straight-to-goal ones
@@ -145,7 +151,8 @@ def test_agent_stops_at_wall_in_front_of_goal():
     assert np.abs(vel[-1]).max() < 1e-2  # creeping to a halt: ORCA allows |v| ~ gap / horizon
 
 
-def test_walls_and_crowd_match_rvo2_bit_for_bit():
+@pytest.mark.parametrize("params", [{}, RVO2_PLAIN], ids=["crowdsim", "rvo2_plain"])
+def test_walls_and_crowd_match_rvo2_bit_for_bit(params):
     rng = np.random.default_rng(1)
     corridor = np.array([[-10.0, -2.0, 10.0, -2.0], [10.0, 2.0, -10.0, 2.0]], F32)
     n = 16
@@ -153,10 +160,13 @@ def test_walls_and_crowd_match_rvo2_bit_for_bit():
     pos = np.stack([start_x, rng.uniform(-1.5, 1.5, n)], axis=1).astype(F32)
     goal = pos * np.array([-1.0, 1.0], F32)
     radius, v_max = rng.uniform(0.25, 0.35, n).astype(F32), rng.uniform(0.9, 1.3, n).astype(F32)
-    planner = ORCA()
+    planner = ORCA(**params)
     ours = simulate(planner, pos, goal, radius, v_max, 200, corridor)
     assert_bit_equal(ours, simulate_rvo2(planner, pos, goal, radius, v_max, 200, corridor))
-    assert (np.abs(ours[0][..., 1]) + radius <= 2.0 + 1e-3).all()
+    if params:
+        # RVO2's own agents stay inside; inflated ones, packed tighter, press into the walls
+        # in RVO2 as here (in crowdbench's world the walls are solid: nobody passes them)
+        assert (np.abs(ours[0][..., 1]) + radius <= 2.0 + 1e-3).all()
 
 
 def test_oblique_wall_close_to_rvo2():
@@ -243,7 +253,7 @@ def test_responsibility_changes_the_velocity():
 
 
 def test_batch_rows_are_independent():
-    planner = ORCA()
+    planner = ORCA(max_neighbors=4)  # one observation width for both worlds
     planner.reset(25, DT)
     worlds = [circle_scene(n, seed=n) for n in (5, 20)]
     obs = [
@@ -262,14 +272,19 @@ def test_output_is_float32_within_speed_limit():
     planner.reset(20, DT)
     out = planner.act(observe_all(planner, pos * F32(0.4), np.zeros_like(pos), goal, v_max, radius))
     assert out.dtype == np.float32 and out.shape == (20, 2)
-    assert (np.linalg.norm(out, axis=1) <= v_max * (1 + 1e-6)).all()
+    # on the speed circle up to float32 rounding (RVO2's linearProgram1 rounds the same way)
+    assert (np.linalg.norm(out, axis=1) <= v_max * (1 + 1e-5)).all()
 
 
 def test_params_sensing_and_variants():
     orca, full = ORCA(), ORCAFull()
+    # CrowdSim's ORCA: reciprocal, 0.01 + 0.15 m inflation, every neighbour within 10 m
     assert orca.params.responsibility == 0.5 and orca.params.safety_margin == 0.0
-    assert full.params.responsibility == 1.0 and full.params.safety_margin == 0.05
-    assert (orca.params.neighbor_dist, orca.params.max_neighbors) == (10.0, 10)
+    assert orca.params.radius_inflation == CROWDSIM_INFLATION == 0.16
+    assert full.params.responsibility == 1.0
+    assert (orca.params.neighbor_dist, orca.params.max_neighbors) == (10.0, None)
+    assert orca.sensing().max_neighbors is None
+    assert ORCA(**RVO2_PLAIN).params.radius_inflation == 0.0
     assert (orca.params.time_horizon, orca.params.time_horizon_obst) == (5.0, 5.0)
     s = ORCA(neighbor_dist=4.0, max_neighbors=6).sensing()
     assert (s.range, s.max_neighbors, s.max_obstacles) == (4.0, 6, 16)
@@ -284,7 +299,17 @@ def test_params_sensing_and_variants():
 
 def test_safety_margin_keeps_a_larger_gap():
     blind = ORCA(max_neighbors=0)
-    _, gaps = head_on([ORCAFull(), blind], offset=0.1)
-    _, gaps_no_margin = head_on([ORCA(responsibility=1.0), blind], offset=0.1)
+    plain = {**RVO2_PLAIN, "responsibility": 1.0}
+    _, gaps = head_on([ORCA(**plain, safety_margin=0.05), blind], offset=0.1)
+    _, gaps_no_margin = head_on([ORCA(**plain), blind], offset=0.1)
     assert gaps.min() > 0.05 - 1e-3
     assert gaps.min() > gaps_no_margin.min()
+
+
+def test_inflation_counts_for_both_agents():
+    # CrowdSim inflates this agent's radius and the other's: 0.32 m of clearance per pair
+    blind = ORCA(max_neighbors=0)
+    _, gaps = head_on([ORCA(responsibility=1.0), blind], offset=0.1)
+    _, plain = head_on([ORCA(**RVO2_PLAIN, responsibility=1.0), blind], offset=0.1)
+    assert gaps.min() > 2 * CROWDSIM_INFLATION - 1e-3
+    assert plain.min() < 0.05

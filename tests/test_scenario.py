@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from crowdbench.config import ConfigError
-from crowdbench.scenario import CircleCrossing, load, resolve_scenario, shipped_suites
+from crowdbench.scenario import (
+    CircleCrossing,
+    Crowd,
+    RandomEnds,
+    load,
+    resolve_scenario,
+    shipped_suites,
+)
 
 GOOD = """\
 name: t
@@ -43,6 +50,19 @@ BAD = {
     "huge_count": (GOOD.replace("count: 5", "count: 100000000"), ["humans[0].count", "<= 1000"]),
     "missing_name": (GOOD.replace("name: t\n", ""), ["name", "missing required key"]),
     "bad_bool": (GOOD + "robot_visible: maybe\n", ["robot_visible", "true or false"]),
+    "respawn_without_circle": (
+        GOOD.replace("circle_crossing, radius: 4.0", "square_crossing")
+        + "flow: {on_arrival: respawn}\n",
+        ["flow.on_arrival", "square_crossing", "circle_crossing"],
+    ),
+    "random_ends_too_far": (
+        GOOD + "robots: [{random_ends: {half_width: 2, min_distance: 6}}]\n",
+        ["robots[0].random_ends", "min_distance"],
+    ),
+    "start_noise_reversed": (
+        GOOD.replace("radius: 4.0", "radius: 4.0, start_noise: [1, 0]"),
+        ["layout", "start_noise"],
+    ),
 }
 
 
@@ -89,17 +109,28 @@ def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
 
 @pytest.mark.parametrize("name", ["high_density", "corridor", "bottleneck", "obstacle_field"])
 def test_humans_start_and_goal_keep_the_layout_gap(name):
-    """Every human start (and goal) keeps ``gap`` from the others, the robots' ends and walls."""
+    """Every human start (and goal) keeps ``gap`` from the others, the robots' ends and walls.
+
+    A circle crossing tests the start against every other human's start and goal and the
+    robots' ends (CrowdSim's rule): goals are antipodes, so goals keep the gap between
+    themselves too, but not from the robots' ends.
+    """
     spec = resolve_scenario(name)
     gap, n_r = spec.layout.gap, spec.n_robots
+    circle = isinstance(spec.layout, CircleCrossing)
     for k in range(15):
         ep = spec.episode(2, k)
         fixed = np.concatenate([ep.positions[:n_r], ep.goals[:n_r]])
         fixed_r = np.concatenate([ep.radii[:n_r], ep.radii[:n_r]])
         radii = ep.radii[n_r:]
-        for pts in (ep.positions[n_r:], ep.goals[n_r:]):
-            others = np.concatenate([pts, fixed])
-            others_r = np.concatenate([radii, fixed_r])
+        starts, goals = ep.positions[n_r:], ep.goals[n_r:]
+        checks = [(starts, starts), (goals, goals)]
+        if circle:
+            checks.append((starts, goals))
+        for pts, placed in checks:
+            with_fixed = pts is starts or not circle
+            others = np.concatenate([placed, fixed]) if with_fixed else placed
+            others_r = np.concatenate([radii, fixed_r]) if with_fixed else radii
             d = np.hypot(*(pts[:, None] - others[None]).transpose(2, 0, 1))
             d[np.arange(len(pts)), np.arange(len(pts))] = np.inf
             assert (d >= radii[:, None] + others_r[None] + gap).all(), (name, k)
@@ -113,13 +144,35 @@ def test_published_suites_match_spec():
     for spec, n, radius, tau in ((low, 5, 4.0, 0.05), (high, 20, 6.0, 0.1)):
         assert spec.n_humans == n
         assert isinstance(spec.layout, CircleCrossing) and spec.layout.radius == radius
+        # CrowdSim's crowd: offset 2 (u1, u2), 0.25 m rejection, respawn on arrival
+        assert spec.layout.start_noise == (0.0, 2.0) and spec.layout.gap == 0.25
+        assert spec.layout.goal_noise == 1.0 and spec.flow.on_arrival == "respawn"
+        assert (spec.flow.switch_period, spec.flow.switch_prob) == (5.0, 0.5)
         assert spec.scoring.tau_S == tau
-        assert spec.robots[0].start == (0.0, -4.0) and spec.robots[0].goal == (0.0, 4.0)
+        # CrowdSim's holonomic robot ends: uniform in [-6, 6]^2, at least 8 m apart
+        assert spec.robots[0].random_ends == RandomEnds(half_width=6.0, min_distance=8.0)
         assert spec.robots[0].radius == 0.3 and spec.humans[0].radius == 0.3
         assert spec.world.dt == 0.25 and spec.world.time_limit == 50.0
         assert (spec.protocol.seeds, spec.protocol.episodes) == (10, 500)
         assert spec.robots[0].sensing_range == 5.0 and not spec.robot_visible
-        assert spec.humans[0].planner.name == "orca"
+        assert spec.humans[0].planner.name == "orca" and not spec.humans[0].planner.params
+
+
+def test_random_robot_ends_follow_crowdsims_rule():
+    spec = resolve_scenario("high_density")
+    starts, goals = [], []
+    for k in range(200):
+        ep = spec.episode(0, k)
+        starts.append(ep.positions[0])
+        goals.append(ep.goals[0])
+    starts, goals = np.array(starts), np.array(goals)
+    assert (np.abs(starts) <= 6.0).all() and (np.abs(goals) <= 6.0).all()
+    assert (np.hypot(*(starts - goals).T) >= 8.0).all()
+    assert len({tuple(p) for p in starts.round(6)}) == 200  # drawn anew for every episode
+    # a fixed start draws nothing: the same crowd as before the option existed
+    fixed = spec.replace(robots=[{"start": [0.0, -4.0], "goal": [0.0, 4.0]}])
+    ep = fixed.episode(0, 3)
+    np.testing.assert_array_equal(ep.positions[0], [0.0, -4.0])
 
 
 def test_episode_is_a_pure_function_of_seed_and_index():
@@ -137,7 +190,7 @@ def test_circle_crossing_goals_are_antipodal():
     ep = resolve_scenario("low_density").episode(0, 5)
     np.testing.assert_allclose(ep.goals[1:], -ep.positions[1:])
     r = np.hypot(*ep.positions[1:].T)
-    assert np.all(np.abs(r - 4.0) <= math.sqrt(2) * 0.5 + 1e-9)
+    assert np.all(np.abs(r - 4.0) <= math.sqrt(2) * 2.0 + 1e-9)  # offset in [0, 2)^2
 
 
 def test_randomised_humans_stay_in_range():
@@ -181,28 +234,41 @@ def test_layouts_generate_many_episodes(name):
         spec.episode(3, k)
 
 
-def test_compiled_circle_placement_draws_what_numpy_draws():
-    """``_place_on_circle`` is ``_rejection`` with the circle's draw, number for number."""
-    from crowdbench.scenario import _place_on_circle, _rejection
+def _crowdsim_placement(rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls):
+    """CrowdSim's ``generate_circle_crossing_human``, human after human, in plain numpy."""
+    starts, goals = np.zeros((len(radii), 2)), np.zeros((len(radii), 2))
+    for i, r in enumerate(radii):
+        while True:
+            a = rng.uniform(0.0, 2 * math.pi)
+            p = radius * np.array([math.cos(a), math.sin(a)])
+            p = p + np.array([rng.uniform(lo, hi), rng.uniform(lo, hi)])
+            others = [(q, radii[j]) for j in range(i) for q in (starts[j], goals[j])]
+            others += list(zip(fixed, fixed_r, strict=True))
+            near = any(np.hypot(*(p - q)) < r + rq + gap for q, rq in others)
+            near_wall = any(
+                _point_segment_distance(x, seg) < r + gap for x in (p, -p) for seg in walls
+            )
+            if not near and not near_wall:
+                break
+        starts[i], goals[i] = p, -p
+    return starts, goals
 
-    radius, jitter, gap = 6.0, 1.0, 0.2
+
+def test_compiled_circle_placement_draws_what_numpy_draws():
+    """``_place_on_circle`` is CrowdSim's placement, number for number."""
+    from crowdbench.scenario import _place_on_circle
+
+    radius, lo, hi, gap = 6.0, 0.0, 2.0, 0.25
     fixed = np.array([[0.0, -4.0], [0.0, 4.0]])
     fixed_r = np.full(2, 0.3)
     walls = np.array([[-1.0, 0.5, 1.0, 0.5]])
-
-    def draw(g: np.random.Generator, i: int) -> tuple[np.ndarray, np.ndarray]:
-        a = g.uniform(0.0, 2 * math.pi)
-        p = radius * np.array([math.cos(a), math.sin(a)])
-        p = p + g.uniform(-jitter / 2, jitter / 2, size=2)
-        return p, -p
-
     for k in range(20):
-        radii = np.random.default_rng(k).uniform(0.2, 0.4, 24)
+        radii = np.random.default_rng(k).uniform(0.2, 0.4, 20)
         want_rng = np.random.default_rng([7, k])
-        want = _rejection(draw, want_rng, radii, fixed, fixed_r, gap, "circle", walls)
+        want = _crowdsim_placement(want_rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls)
         got_rng = np.random.default_rng([7, k])
         starts, goals, failed = _place_on_circle(
-            got_rng, radius, jitter, radii, fixed, fixed_r, gap, walls, 2000
+            got_rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls, 2000
         )
         assert failed == -1
         np.testing.assert_array_equal(starts, want[0])
@@ -210,8 +276,44 @@ def test_compiled_circle_placement_draws_what_numpy_draws():
         assert got_rng.random() == want_rng.random()  # the generator moved on as far
 
 
+def _crowd(n: int, seed: int) -> Crowd:
+    ep = resolve_scenario("high_density").episode(seed, 0)
+    return Crowd(
+        positions=ep.positions[1:].copy(),
+        goals=ep.goals[1:].copy(),
+        radii=ep.radii[1:].copy(),
+        v_pref=np.linspace(0.5, 1.5, n),
+        fixed=np.concatenate([ep.positions[:1], ep.goals[:1]]),
+        fixed_r=np.full(2, 0.3),
+        walls=np.zeros((0, 4)),
+    )
+
+
+def test_switched_goals_and_respawns_keep_clear_of_the_others():
+    layout = resolve_scenario("high_density").layout
+    assert isinstance(layout, CircleCrossing)
+    rng = np.random.default_rng(0)
+    for seed in range(10):
+        crowd = _crowd(20, seed)
+        for i in range(20):
+            goal = layout.new_goal(rng, crowd, i)
+            others = [j for j in range(20) if j != i]
+            pts = np.concatenate([crowd.positions[others], crowd.goals[others], crowd.fixed])
+            rs = np.concatenate([crowd.radii[others], crowd.radii[others], crowd.fixed_r])
+            assert (np.hypot(*(pts - goal).T) >= crowd.radii[i] + rs + layout.gap).all()
+            # the noise is CrowdSim's: U[-0.5, 0.5) v_pref per axis around the circle
+            assert abs(np.hypot(*goal) - layout.radius) <= math.sqrt(2) * 0.5 * crowd.v_pref[i]
+            placed = layout.respawn(rng, crowd, i)
+            assert placed is not None
+            start, end = placed
+            np.testing.assert_array_equal(end, -start)
+            pts = np.concatenate([crowd.positions, crowd.goals, crowd.fixed])
+            rs = np.concatenate([crowd.radii, crowd.radii, crowd.fixed_r])
+            assert (np.hypot(*(pts - start).T) >= crowd.radii[i] + rs + layout.gap).all()
+
+
 def test_a_circle_too_small_for_its_crowd_is_a_config_error():
-    layout = CircleCrossing(radius=0.5, jitter=0.0)
+    layout = CircleCrossing(radius=0.5, start_noise=(0.0, 0.01))
     with pytest.raises(ConfigError, match="could not place human"):
         layout.place(
             np.random.default_rng(0), np.full(5, 0.3), np.zeros((0, 2)), np.zeros(0),

@@ -137,3 +137,47 @@ def test_worlds_with_different_walls_batch_together():
             res = sim.step(sim.planned(want[b]))
             assert state(batch[b]) == state(sim)
             assert results[b].d_wall.tobytes() == res.d_wall.tobytes()
+
+
+def test_an_arrived_human_is_replaced_by_a_freshly_placed_one():
+    # one human, no goal switches: it crosses the circle, arrives and is placed anew
+    spec = resolve_scenario("low_density").replace(
+        humans=[{"count": 1}], flow={"switch_prob": 0.0, "on_arrival": "respawn"}
+    )
+    sim = CrowdSim(spec, robot_planner=make_planner("linear"))
+    sim.reset(0, 0)
+    layout = spec.layout
+    respawns = 0
+    while sim.t_step < 120:
+        before = sim.positions[1].copy()
+        goal_before = sim.goals[1].copy()
+        sim.step(sim.planned(sim.observations()))
+        if np.hypot(*(sim.positions[1] - before)) > 0.5:  # moved farther than it can walk
+            respawns += 1
+            assert np.hypot(*(before - goal_before)) <= 0.5  # it had walked to its goal
+            np.testing.assert_array_equal(sim.goals[1], -sim.positions[1])
+            np.testing.assert_array_equal(sim.velocities[1], [0.0, 0.0])
+            # on the circle, with CrowdSim's offset in [0, 2)^2
+            assert abs(np.hypot(*sim.positions[1]) - layout.radius) <= 2.0 * np.sqrt(2)
+            # the next step moves it from where it was placed
+            placed = sim.positions[1].copy()
+            sim.step(sim.planned(sim.observations()))
+            assert np.hypot(*(sim.positions[1] - placed)) <= 0.25 + 1e-6
+    assert respawns >= 2
+
+
+def test_the_crowd_is_the_same_whatever_drives_the_robot():
+    # the robot is invisible and new goals and respawns avoid only its start and goal, so
+    # episode (s, k) is one crowd for every planner, until a robot's collision pushes someone
+    spec = resolve_scenario("high_density")
+    for k in range(3):
+        sims = [CrowdSim(spec, robot_planner=make_planner(p)) for p in ("linear", "orca")]
+        for sim in sims:
+            sim.reset(4, k)
+        for _ in range(120):
+            results = [sim.step(sim.planned(sim.observations())) for sim in sims]
+            if any(r.collision.any() for r in results):
+                break
+            a, b = (sim.positions[1:].tobytes() for sim in sims)
+            assert a == b
+            assert sims[0].goals[1:].tobytes() == sims[1].goals[1:].tobytes()

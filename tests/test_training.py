@@ -21,10 +21,15 @@ from crowdbench.sim import CrowdSim
 from crowdbench.training.vec_env import CrowdVecEnv
 
 
-def _robot_actions(steps: int, seed: int) -> np.ndarray:
-    """Toward the goal with noise, some above v_max (clipped by the env), one NaN-free path."""
-    rng = np.random.default_rng(seed)
-    return np.array([[0.0, 1.0]]) + rng.normal(0.0, 0.5, size=(steps, 2))
+def _robot_noise(steps: int, seed: int) -> np.ndarray:
+    """Noise added to the robot's heading for its goal: some actions exceed v_max (clipped)."""
+    return np.random.default_rng(seed).normal(0.0, 0.5, size=(steps, 2))
+
+
+def _toward_goal(sim, noise: np.ndarray) -> np.ndarray:
+    """1 m/s toward the robot's goal (its start and goal are drawn per episode), plus noise."""
+    to_goal = sim.goals[0] - sim.positions[0]
+    return to_goal / max(np.linalg.norm(to_goal), 1e-9) + noise
 
 
 @pytest.mark.parametrize("suite", ["low_density", "high_density"])
@@ -34,16 +39,17 @@ def test_vecenv_world_matches_parallel_env(suite):
     vec = CrowdVecEnv(suite, num_envs=n, seed=seed)
     env = crowdbench.parallel_env(suite)
     env.reset(seed=seed, options={"episode": b})
-    actions = _robot_actions(steps, seed)
+    noise = _robot_noise(steps, seed)
     others = np.random.default_rng(1).normal(size=(steps, n, 2))
     episodes = 1
     for t in range(steps):
         np.testing.assert_array_equal(vec.sims[b].positions, env.sim.positions)
         np.testing.assert_array_equal(vec.sims[b].goals, env.sim.goals)
+        action = _toward_goal(env.sim, noise[t])
         batch = torch.as_tensor(others[t])
-        batch[b] = torch.as_tensor(actions[t])
+        batch[b] = torch.as_tensor(action)
         _, rewards, dones, _ = vec.step(batch)
-        _, rew, term, trunc, _ = env.step({"robot_0": actions[t]})
+        _, rew, term, trunc, _ = env.step({"robot_0": action})
         assert float(rewards[b]) == pytest.approx(rew["robot_0"], abs=1e-6)
         assert bool(dones[b]) == (term["robot_0"] or trunc["robot_0"])
         if bool(dones[b]):  # world b moved on to episode b + n: so does the PettingZoo env

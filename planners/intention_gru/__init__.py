@@ -77,8 +77,28 @@ class IntentionGRU(Planner):
             "steps": int(self.meta.get("steps", 0)),
             "init_steps": int(self.meta.get("init_steps", 0)),
         }
+        if not self.trained_on_current_suite():
+            # the suite's definition changed since (its hash differs): say so on the leaderboard
+            self.training_run["earlier_crowd"] = True
         self.hidden = torch.zeros(0, self.policy.cfg.gru_hidden)
         self._generator = torch.Generator().manual_seed(p.seed)
+
+    def trained_on_current_suite(self) -> bool:
+        """Whether the checkpoint was trained on the training suite as it is defined now.
+
+        A checkpoint records its suite's hash (:meth:`Scenario.digest`); a shipped suite
+        whose definition changed since gives another hash. A suite that no longer exists, or a
+        checkpoint without a hash, counts as trained on another definition.
+        """
+        from crowdbench.config import ConfigError
+        from crowdbench.scenario import resolve_scenario
+
+        recorded = self.meta.get("scenario_hash")
+        try:
+            current = resolve_scenario(self.training_scenario).digest()
+        except ConfigError:
+            return False
+        return recorded == current
 
     @classmethod
     def shipped_checkpoint(cls, density: str) -> Path:
