@@ -1,12 +1,13 @@
 # The README's two set-up commands. Each creates .venv itself on a fresh machine.
 #   make demo   install, run a small low-density suite with ORCA, print the leaderboard
 #   make test   install, lint, type-check and run the whole test suite
+# For contributors (CONTRIBUTING.md): make lint, make test-fast, make test-deps.
 PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install lint leaderboards browser clean
+.PHONY: demo test test-fast test-deps install lint leaderboards clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -20,14 +21,17 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet --no-deps pyrvo==0.4.3
 	touch $(STAMP)
 
-# the browser test of the leaderboard page needs Chromium, and MP4 animations need ffmpeg;
-# where apt-get is not usable the tests that need them are skipped and say why
-browser:
-	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then :; \
+# Opt-in, never a dependency of another target: the system packages that two tests need
+# (Chromium and its driver for the leaderboard page, ffmpeg for MP4 animations). Without them
+# those tests are skipped and say why.
+test-deps:
+	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null \
+		&& command -v ffmpeg >/dev/null; then echo "chromium, chromedriver and ffmpeg are here"; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
 			--no-install-recommends chromium chromium-driver ffmpeg >/dev/null; \
-	else echo "no chromium and no root apt-get: the browser test will be skipped"; fi
+	else echo "installing chromium, chromium-driver and ffmpeg needs root and apt-get" >&2; \
+		exit 1; fi
 
 install: $(STAMP)
 
@@ -60,14 +64,23 @@ leaderboards: $(STAMP)
 	$(BIN)/crowdbench render runs/leaderboards/high_density --episode 0:7 $(FIGURE) \
 		--out leaderboards/high_density_episode.png
 
+LINTED := crowdbench planners tests bench training scenarios
 lint: $(STAMP)
-	$(BIN)/ruff check crowdbench planners tests bench
+	$(BIN)/ruff check $(LINTED)
+	$(BIN)/ruff format --check $(LINTED)
 	$(BIN)/mypy
 
-test: $(STAMP) browser lint
-	# pytest exits 5 when it collected no test: that is a failure of ours, not a pass
-	$(BIN)/python -m pytest -q; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; exit 1; fi; exit $$rc
+# pytest exits 5 when it collected no test: that is a failure of ours, not a pass
+PYTEST_NO_TESTS_FAILS = rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests" >&2; \
+	exit 1; fi; exit $$rc
+
+# everything, slow tests included (Ray cluster, training runs, browser, kill/soak, wheel build)
+test: $(STAMP) lint
+	$(BIN)/python -m pytest -q; $(PYTEST_NO_TESTS_FAILS)
+
+# the tests not marked slow: the loop while working (under 2 minutes on 2 cores)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"; $(PYTEST_NO_TESTS_FAILS)
 
 clean:
 	rm -rf $(VENV) runs

@@ -92,8 +92,18 @@ def reward_terms(
 
 @nb.njit(cache=True)
 def _base_terms(
-    collided, reached, d_min, dist_prev, dist_now, curvature,
-    r_collision, r_goal, d_discomfort, offset, slope, c_progress,
+    collided,
+    reached,
+    d_min,
+    dist_prev,
+    dist_now,
+    curvature,
+    r_collision,
+    r_goal,
+    d_discomfort,
+    offset,
+    slope,
+    c_progress,
 ):  # pragma: no cover - compiled
     """The event, discomfort and progress terms of each robot, and the total (SPEC 5).
 
@@ -105,9 +115,21 @@ def _base_terms(
     progress = np.empty(d_min.shape)
     total = np.empty(d_min.shape)
     _flat_terms(
-        collided.reshape(n), reached.reshape(n), d_min.reshape(n), dist_prev.reshape(n),
-        dist_now.reshape(n), curvature.reshape(n), r_collision, r_goal, d_discomfort, offset,
-        slope, c_progress, event.reshape(n), discomfort.reshape(n), progress.reshape(n),
+        collided.reshape(n),
+        reached.reshape(n),
+        d_min.reshape(n),
+        dist_prev.reshape(n),
+        dist_now.reshape(n),
+        curvature.reshape(n),
+        r_collision,
+        r_goal,
+        d_discomfort,
+        offset,
+        slope,
+        c_progress,
+        event.reshape(n),
+        discomfort.reshape(n),
+        progress.reshape(n),
         total.reshape(n),
     )
     return event, discomfort, progress, total
@@ -115,9 +137,22 @@ def _base_terms(
 
 @nb.njit(cache=True)
 def _flat_terms(
-    collided, reached, d_min, dist_prev, dist_now, curvature,
-    r_collision, r_goal, d_discomfort, offset, slope, c_progress,
-    event, discomfort, progress, total,
+    collided,
+    reached,
+    d_min,
+    dist_prev,
+    dist_now,
+    curvature,
+    r_collision,
+    r_goal,
+    d_discomfort,
+    offset,
+    slope,
+    c_progress,
+    event,
+    discomfort,
+    progress,
+    total,
 ):  # pragma: no cover - compiled
     for r in range(d_min.shape[0]):
         # collision -0.25; else goal +1; else discomfort -0.1 + d/2 for 0 <= d < 0.2

@@ -1,4 +1,8 @@
-"""Shared fixtures: small scenarios built from the shipped suites."""
+"""Shared fixtures (small scenarios built from the shipped suites) and the ``slow`` marks.
+
+A test file may mark its own tests ``@pytest.mark.slow``; :data:`SLOW` marks, by node id, the
+slow tests of files whose owners have not marked them yet. `make test-fast` deselects them.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,48 @@ import pytest
 from crowdbench.scenario import Scenario, resolve_scenario
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# the slow tests by file and name (without parameters), each with why; measured with
+# pytest --durations=30 on 2 cores
+SLOW: dict[str, dict[str, str]] = {
+    "test_ray_backend.py": {
+        "test_ray_gives_the_local_pools_records_and_resumes_its_file": "a Ray cluster",
+        "test_timeouts_and_dying_workers_on_ray_are_recorded_as_in_the_local_pool": "Ray, kills",
+        "test_killing_a_ray_worker_mid_run_loses_nothing": "a Ray cluster, a kill",
+    },
+    "test_training.py": {
+        "test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot": "training runs",
+        "test_a_run_can_start_from_another_runs_weights": "training runs",
+        "test_evaluate_snapshots_scores_every_state_of_a_run": "a training run",
+    },
+    "test_render.py": {
+        "test_leaderboard_page_in_headless_chromium": "a browser",
+        "test_mp4_with_ffmpeg": "video encoding",
+        "test_animation_gif_has_a_frame_per_step": "animation encoding, ~8 s",
+        "test_a_replay_that_differs_from_the_record_is_said": "replays, ~9 s",
+    },
+    "test_reliability.py": {"test_killing_a_worker_mid_run_loses_nothing": "a kill"},
+    "test_runner.py": {"test_killed_run_resumes_with_no_episode_lost_or_counted_twice": "a kill"},
+    "test_fuzz_yaml.py": {"test_mutated_suites_run_or_fail_with_config_error": "fuzzing, ~20 s"},
+    "test_intention_gru.py": {"test_onnx_matches_torch": "ONNX export, ~6 s"},
+}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark the tests :data:`SLOW` names; a name that its file does not define is an error."""
+    checked = set()
+    for item in items:
+        if not isinstance(item, pytest.Function):
+            continue
+        slow = SLOW.get(item.path.name, {})
+        if item.originalname in slow:
+            item.add_marker(pytest.mark.slow)
+        if item.path.name in SLOW and item.path.name not in checked:
+            checked.add(item.path.name)
+            stale = [name for name in slow if not hasattr(item.module, name)]
+            if stale:
+                raise pytest.UsageError(f"tests/conftest.py SLOW: {item.path.name} has no {stale}")
+
 
 # an IntentionGRU small enough to train in a test
 TINY_MODEL = dict(

@@ -170,8 +170,17 @@ def test_observe_keeps_nan_and_clips_as_np_clip():
 
 def test_observe_rejects_an_observer_out_of_range():
     with pytest.raises(IndexError):
-        observe(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), np.ones(2), np.zeros(2),
-                np.ones(2), np.array([2]), np.ones(1), 1)
+        observe(
+            np.zeros((2, 2)),
+            np.zeros((2, 2)),
+            np.zeros((2, 2)),
+            np.ones(2),
+            np.zeros(2),
+            np.ones(2),
+            np.array([2]),
+            np.ones(1),
+            1,
+        )
 
 
 def test_observe_batch_is_observe_world_by_world():
@@ -200,9 +209,21 @@ def test_observe_batch_is_observe_world_by_world():
         )  # fmt: skip
         per_world = [
             reference_observe(
-                pos[b], vel[b], goals[b], v_max[b], headings[b], radii[b], observers, sensing, k,
-                sees_robots=sees, is_robot=is_robot, active=active[b],
-                segments=segs if shared else segs[b, : counts[b]], max_obstacles=m, extent=7.0,
+                pos[b],
+                vel[b],
+                goals[b],
+                v_max[b],
+                headings[b],
+                radii[b],
+                observers,
+                sensing,
+                k,
+                sees_robots=sees,
+                is_robot=is_robot,
+                active=active[b],
+                segments=segs if shared else segs[b, : counts[b]],
+                max_obstacles=m,
+                extent=7.0,
             )  # fmt: skip
             for b in range(n_b)
         ]

@@ -19,13 +19,14 @@ import zipfile
 from pathlib import Path
 
 import pytest
+import yaml
 
 import crowdbench
 from crowdbench.resources import shipped_suites, suites_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
-MAX_TRACKED_BYTES = 2_000_000  # the large-file guard of .pre-commit-config.yaml: 2000 KB
+MAX_TRACKED_KB = 2000  # no tracked file over 2 MB: the large-file guard of pre-commit
 # where the package directories come from: the checkout's folder for each installed package
 PACKAGE_ROOTS = {
     "crowdbench": "crowdbench",
@@ -90,10 +91,17 @@ def test_one_version_source():
     assert not re.search(r"__version__\s*=\s*[\"']", init), "a version literal in __init__.py"
 
 
+def test_changelog_names_the_current_version():
+    text = (ROOT / "CHANGELOG.md").read_text()
+    assert "## Unreleased" in text
+    assert re.search(rf"^## {re.escape(crowdbench.__version__)}\b", text, re.M)
+
+
 def test_no_tracked_file_is_large():
+    # pre-commit's check-added-large-files: a file fails when ceil(bytes / 1024) > maxkb
     sizes = {f: (ROOT / f).stat().st_size for f in _git("ls-files") if (ROOT / f).is_file()}
-    large = {f: n for f, n in sizes.items() if n > MAX_TRACKED_BYTES}
-    assert not large, f"tracked files over {MAX_TRACKED_BYTES} bytes: {large}"
+    large = {f: n for f, n in sizes.items() if -(-n // 1024) > MAX_TRACKED_KB}
+    assert not large, f"tracked files over {MAX_TRACKED_KB} KB: {large}"
 
 
 def test_runs_are_ignored_and_resume_states_are_not():
@@ -103,6 +111,15 @@ def test_runs_are_ignored_and_resume_states_are_not():
     kept = "training/resume/a/state.pt"
     out = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "--no-index", "-q", kept])
     assert out.returncode == 1, f"{kept} is ignored"
+
+
+def test_precommit_guards_match_the_pins():
+    config = yaml.safe_load((ROOT / ".pre-commit-config.yaml").read_text())
+    hooks = {h["id"]: (repo, h) for repo in config["repos"] for h in repo["hooks"]}
+    assert {"ruff-check", "ruff-format", "check-added-large-files"} <= set(hooks)
+    ruff_repo = hooks["ruff-check"][0]
+    assert ruff_repo["rev"] == "v" + importlib.metadata.version("ruff")
+    assert hooks["check-added-large-files"][1]["args"] == [f"--maxkb={MAX_TRACKED_KB}"]
 
 
 def test_no_script_edits_sys_path():
