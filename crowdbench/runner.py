@@ -208,6 +208,8 @@ def episode_record(
     except ConfigError as exc:
         raise ConfigError(f"{scenario.name}: episode {k} of seed {seed}: {exc}") from None
     n_r = sim.n_robots
+    episode = sim.episode
+    assert episode is not None
     positions = [sim.positions[:n_r].copy()]
     distances: list[np.ndarray] = []
     reason = None
@@ -229,7 +231,6 @@ def episode_record(
         outcome = sim.robot_outcome[r] if reason is None else "planner_error"
         # a robot's track ends when it is done: it no longer moves
         steps = int(np.sum(~np.isnan(dist[r]))) if reason is None else dist.shape[1]
-        robot = scenario.robots[r]
         records.append(
             {
                 **_record_head(scenario, choice, ident["planner_params"], code, seed, k, r),
@@ -238,7 +239,7 @@ def episode_record(
                 "outcome": outcome,
                 "reason": reason,
                 "time": float(sim.robot_time[r]) if reason is None else sim.time,
-                "optimal_time": math.dist(robot.start, robot.goal) / robot.v_max,
+                "optimal_time": episode.optimal_time(r),  # its own start and goal (random?)
                 "positions": np.round(pos[r, : steps + 1], ROUND_DIGITS).tolist(),
                 "distances": [
                     None if not math.isfinite(d) else round(float(d), ROUND_DIGITS)
@@ -626,6 +627,7 @@ def failed_records(
     when it got that far; the records then join the planner's others on a leaderboard.
     """
     ident = identity or {"planner_params": dict(choice.params)}
+    episode = scenario.episode(job.seed, job.episode)  # the robots' ends, drawn or fixed
     return [
         {
             **_record_head(
@@ -636,11 +638,11 @@ def failed_records(
             "outcome": "planner_error",
             "reason": _cut(reason),
             "time": 0.0,
-            "optimal_time": math.dist(robot.start, robot.goal) / robot.v_max,
-            "positions": [list(robot.start)],
+            "optimal_time": episode.optimal_time(r),
+            "positions": [episode.positions[r].tolist()],
             "distances": [],
         }
-        for r, robot in enumerate(scenario.robots)
+        for r in range(scenario.n_robots)
     ]
 
 

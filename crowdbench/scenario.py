@@ -885,6 +885,10 @@ class Episode:
     segments: np.ndarray  # (S, 4) m
     flow_seed: np.random.SeedSequence
 
+    def optimal_time(self, r: int) -> float:
+        """``T*`` of robot ``r``: its straight start-goal distance over its ``v_max`` (s)."""
+        return math.dist(self.positions[r].tolist(), self.goals[r].tolist()) / float(self.v_max[r])
+
 
 def generate_episode(spec: Scenario, seed: int, k: int) -> Episode:
     """Draw episode ``k`` of ``seed`` (see :meth:`Scenario.episode`)."""

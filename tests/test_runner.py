@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from crowdbench.runner import ResultsError, parse_planner, read_results, run_suite
@@ -61,7 +62,9 @@ def test_records_hold_what_the_metrics_and_reproducibility_need(tmp_path):
         assert key in rec
     assert rec["planner_params"]["time_horizon"] == 5.0
     assert len(rec["positions"]) == len(rec["distances"]) + 1
-    assert rec["positions"][0] == [0.0, -4.0]
+    episode = SUITE.episode(rec["seed"], rec["episode"])  # the robot's start is drawn
+    assert rec["positions"][0] == np.round(episode.positions[0], 5).tolist()
+    assert rec["optimal_time"] == episode.optimal_time(0) >= 8.0  # ends at least 8 m apart
     assert rec["code"]["version"]
 
 
