@@ -443,6 +443,13 @@ class Replay:
         return self.scenario.n_robots
 
     @property
+    def robot_ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robots' starts and goals ``(R, 2)`` in this episode (m), drawn or fixed."""
+        first = self.records[0]
+        episode = self.scenario.episode(int(first["seed"]), int(first["episode"]))
+        return episode.positions[: self.n_robots], episode.goals[: self.n_robots]
+
+    @property
     def dt(self) -> float:
         """Control step (s)."""
         return self.scenario.world.dt
@@ -603,7 +610,7 @@ def _limits(replays: Sequence[Replay]) -> tuple[float, float, float, float]:
         pts.append(upto.reshape(-1, 2) + r_max)
         pts.append(upto.reshape(-1, 2) - r_max)
         pts.append(rp.segments.reshape(-1, 2))
-        pts.append(np.array([p for rob in rp.scenario.robots for p in (rob.start, rob.goal)]))
+        pts.append(np.concatenate(rp.robot_ends))
     allp = np.concatenate([p.reshape(-1, 2) for p in pts])
     lo, hi = allp.min(axis=0) - SCENE_MARGIN, allp.max(axis=0) + SCENE_MARGIN
     centre, half = (lo + hi) / 2, (hi - lo) / 2
@@ -622,14 +629,14 @@ def _panel_inches(limits: tuple[float, float, float, float]) -> tuple[float, flo
 
 
 def _scene(rp: Replay, limits: tuple[float, float, float, float]) -> Scene:
-    robots = rp.scenario.robots
+    starts, goals = rp.robot_ends
     return Scene(
         rp.segments,
         rp.scenario.world.wall_thickness,
         rp.radii,
         rp.n_robots,
-        np.array([r.start for r in robots], dtype=float).reshape(-1, 2),
-        np.array([r.goal for r in robots], dtype=float).reshape(-1, 2),
+        starts,
+        goals,
         limits,
     )
 
