@@ -30,6 +30,7 @@ from typing import Any
 from tqdm import tqdm
 
 from crowdbench.registry import make_planner
+from crowdbench.runner import parse_planner
 from crowdbench.scenario import Scenario, resolve_scenario
 from crowdbench.sim import CrowdSim
 
@@ -78,7 +79,8 @@ def _job(args: tuple[dict[str, Any], str, int, int]) -> tuple[int, str]:
     key = json.dumps(definition, sort_keys=True, default=str) + planner
     if key not in _SIMS:
         scenario = resolve_scenario(definition)
-        _SIMS[key] = CrowdSim(scenario, robot_planner=make_planner(planner))
+        choice = parse_planner(planner)  # "orca", or "orca_full:safety_margin=0.0"
+        _SIMS[key] = CrowdSim(scenario, robot_planner=make_planner(choice.name, **choice.params))
     return seed, play(_SIMS[key], seed, k)
 
 
@@ -90,7 +92,10 @@ def measure(
     planner: str = "orca",
     progress: bool = False,
 ) -> dict[int, Counter[str]]:
-    """Outcome counts per seed of ``planner`` on ``seeds`` x ``episodes`` of ``scenario``."""
+    """Outcome counts per seed of ``planner`` on ``seeds`` x ``episodes`` of ``scenario``.
+
+    ``planner`` is a name with optional parameters, as ``crowdbench run --planner`` takes it.
+    """
     first = scenario.protocol.first_seed
     definition = scenario.to_dict()
     seed_range = range(first, first + seeds)

@@ -1,0 +1,60 @@
+"""A cheap version of bench/fidelity.py: the ORCA robot stays CrowdSim's within sampling error."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+
+from crowdbench.scenario import resolve_scenario
+
+_BENCH = Path(__file__).resolve().parents[1] / "bench" / "fidelity.py"
+
+
+def _fidelity():
+    spec = importlib.util.spec_from_file_location("fidelity", _BENCH)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("suite", ["low_density", "high_density"])
+def test_orca_robot_matches_crowdsim_within_sampling_error(suite):
+    """200 episodes of seed 0 (random start): within 3 points plus 3.3 standard errors.
+
+    3 points is the issue's tolerance at 10 x 500 episodes; 3.3 standard errors of the
+    difference of two binomials (these 200 episodes, CrowdSim's 500) make a false alarm a
+    1-in-1000 event. The suites before CrowdSim's rules (success 14 % low, 5 % high) fail by
+    far: this catches a crowd, an ORCA or an episode rule that drifts.
+    """
+    fid = _fidelity()
+    episodes = 200
+    ours = fid.rates(fid.measure(resolve_scenario(suite), 1, episodes))
+    ref = fid.CROWDSIM[(suite, "random")]
+    for outcome in ("success", "collision"):
+        p, q = ours[outcome] / 100, ref[outcome] / 100
+        se = math.sqrt(p * (1 - p) / episodes + q * (1 - q) / fid.CROWDSIM_EPISODES)
+        assert abs(ours[outcome] - ref[outcome]) <= 3.0 + 3.3 * 100 * se, (outcome, ours, ref)
+
+
+def test_the_table_compares_what_it_says():
+    fid = _fidelity()
+    # the fixed start replaces the drawn ends and changes nothing else
+    suite = resolve_scenario("high_density")
+    fixed = fid.with_start(suite, "fixed")
+    assert fixed.robots[0].random_ends is None
+    assert (fixed.robots[0].start, fixed.robots[0].goal) == (fid.FIXED_START, fid.FIXED_GOAL)
+    assert fixed.layout == suite.layout and fixed.humans == suite.humans
+    assert fid.with_start(suite, "random") is suite
+    # the difference of two binomial rates and its 95 % half-width, by hand
+    diff, half = fid.difference(75.0, 5000, 77.8, 500)
+    assert diff == pytest.approx(-2.8)
+    se = math.sqrt(0.75 * 0.25 / 5000 + 0.778 * 0.222 / 500)
+    assert half == pytest.approx(100 * 1.959964 * se)
+    assert set(fid.CROWDSIM) == {
+        (s, start) for s in ("low_density", "high_density") for start in ("random", "fixed")
+    }
