@@ -138,12 +138,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10, help="seeds per row (default 10)")
     parser.add_argument("--episodes", type=int, default=500, help="episodes per seed (500)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
+    parser.add_argument(
+        "--collision-check",
+        choices=("swept", "step_end"),
+        default="swept",
+        help="swept: crowdbench's rule (default); step_end: CrowdSim's, to measure the departure",
+    )
     parser.add_argument("--json", help="also write the table to this JSON file")
     args = parser.parse_args(argv)
     rows = []
     print(
         f"ORCA robot, {args.seeds} seeds x {args.episodes} episodes a row, beside CrowdSim "
-        f"({CROWDSIM_EPISODES} episodes a row); rates in %, difference in points (95 % interval)"
+        f"({CROWDSIM_EPISODES} episodes a row); rates in %, difference in points (95 % interval); "
+        f"collisions checked {args.collision_check.replace('_', ' at ')}"
     )
     header = (
         f"{'suite':<13} {'start':<7} {'success':>8} {'CrowdSim':>8} {'diff':>14} "
@@ -153,6 +160,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for (suite, start), ref in CROWDSIM.items():
         t0 = time.perf_counter()
         scenario = with_start(resolve_scenario(suite), start)
+        if args.collision_check != scenario.world.collision_check:
+            world = {**dataclasses.asdict(scenario.world), "collision_check": args.collision_check}
+            scenario = scenario.replace(world=world)
         ours = rates(measure(scenario, args.seeds, args.episodes, args.workers, progress=True))
         n = args.seeds * args.episodes
         d_s, ci_s = difference(ours["success"], n, ref["success"], CROWDSIM_EPISODES)

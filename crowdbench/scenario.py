@@ -188,6 +188,12 @@ class WorldSpec:
         5, ge=1, le=100, doc="physics substeps per control step (wall tunnelling, swept contact)"
     )
     time_limit: float = param(50.0, unit="s", gt=0.0, le=3600.0, doc="episode time limit")
+    collision_check: Literal["swept", "step_end"] = param(
+        "swept",
+        doc="swept: contacts and goal arrival over the whole step, every substep's motion "
+        "(crowdbench's rule); step_end: at the end of each step only, as CrowdSim checks "
+        "(for measuring that departure)",
+    )
     wall_thickness: float = param(0.1, unit="m", gt=0.0, le=10.0, doc="thickness of walls")
     human_mass: float = param(80.0, unit="kg", gt=0.0, doc="mass of a human body")
     robot_mass: float = param(80.0, unit="kg", gt=0.0, doc="mass of a robot body")

@@ -143,6 +143,7 @@ class CrowdSim:
         # group in order: always, in practice), so that its observation is a view, not a copy
         self._selectors = [_selector(g.rows) for g in self.groups]
         self._wall_half = scenario.world.wall_thickness / 2
+        self._swept = scenario.world.collision_check == "swept"
         self._switch_period = max(1, int(round(scenario.flow.switch_period / self.dt)))  # steps
         # what sims must share to be stepped as one batch (see step_many), interned so that
         # the batch check is an identity test
@@ -514,8 +515,10 @@ def _step_sims(sims: Sequence[CrowdSim], desired: np.ndarray) -> list[StepResult
     radii = _stack([sim.radii for sim in sims])
     goals = _stack([sim.goals for sim in sims])
     segments, n_segments = _stack_segments(sims)
+    # swept: every substep's motion; step_end: the end positions alone (a motion of length 0)
+    checked = traj if ref._swept else traj[:, [-1, -1]]
     d_human, d_wall, d_robot, d_goal = swept_distances_batch(
-        traj,
+        checked,
         radii,
         ref._robot_rows,
         ref.is_robot,

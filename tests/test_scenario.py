@@ -44,7 +44,7 @@ BAD = {
     "bad_syntax": (GOOD + "world: {dt: [0.25\n", ["line", "invalid YAML"]),
     "top_is_list": ("- name: t\n", ["<top>", "mapping"]),
     "nan_value": (GOOD + "world: {dt: .nan}\n", ["world.dt", "finite"]),
-    "nested_unknown": (GOOD + "world: {dtt: 0.1}\n", ["world.dtt", "allowed: dt"]),
+    "nested_unknown": (GOOD + "world: {dtt: 0.1}\n", ["world.dtt", "allowed: collision_check, dt"]),
     "start_is_goal": (GOOD + "robots: [{start: [0, 4], goal: [0, 4]}]\n", ["robots[0]", "goal"]),
     "negative_time_limit": (GOOD + "world: {time_limit: -5}\n", ["world.time_limit", "> 0.0"]),
     "huge_count": (GOOD.replace("count: 5", "count: 100000000"), ["humans[0].count", "<= 1000"]),

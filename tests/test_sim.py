@@ -181,3 +181,22 @@ def test_the_crowd_is_the_same_whatever_drives_the_robot():
             a, b = (sim.positions[1:].tobytes() for sim in sims)
             assert a == b
             assert sims[0].goals[1:].tobytes() == sims[1].goals[1:].tobytes()
+
+
+def test_step_end_check_misses_a_pass_that_the_swept_check_sees():
+    # one physics substep, so nothing touches at its ends: the robot passes 0.5 m from a
+    # standing human's centre (0.1 m of overlap halfway) and is 0.107 m clear at both ends
+    spec = resolve_scenario("low_density").replace(humans=[{"count": 1, "planner": "linear"}])
+    results = {}
+    for check in ("swept", "step_end"):
+        world = {**spec.to_dict()["world"], "collision_check": check, "substeps": 1}
+        sim = CrowdSim(spec.replace(world=world), controlled=(0, 1))
+        sim.reset(0, 0)
+        sim.world.place(0, np.array([-0.5, 0.0]))
+        sim.world.place(1, np.array([0.0, 0.5]))
+        sim.v_max[:] = 4.0
+        results[check] = sim.step(np.array([[4.0, 0.0], [0.0, 0.0]]))
+    assert results["swept"].collision[0]
+    assert results["swept"].d_human[0] == pytest.approx(-0.1)
+    assert not results["step_end"].collision[0]
+    assert results["step_end"].d_human[0] == pytest.approx(np.sqrt(0.5) - 0.6)
