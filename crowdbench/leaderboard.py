@@ -89,6 +89,9 @@ class Row:
         text = f"{self.training} ({run.get('model', '?')}, {run.get('steps', 0) / 1e6:.2f}M steps"
         if run.get("init_steps"):
             text += f" + {run['init_steps'] / 1e6:.2f}M warm start"
+        if run.get("earlier_crowd"):
+            # the suite's definition changed since the policy was trained (another hash)
+            text += "; trained on the earlier crowd"
         return text + ")"
 
     def group_key(self) -> tuple[int, str]:

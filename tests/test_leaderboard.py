@@ -112,6 +112,14 @@ def test_rows_are_grouped_by_training_scenario_and_keep_their_rank(tmp_path):
     ]
 
 
+def test_a_policy_trained_on_an_earlier_suite_says_so(tmp_path):
+    run = {"model": "cpu", "steps": 10_000_000, "init_steps": 0, "earlier_crowd": True}
+    trained = {"training": "low_density", "training_run": run}
+    recs = [{**_rec("gru(density=low)", 0, k, "success"), **trained} for k in range(3)]
+    md = lb.to_markdown(lb.build_boards(recs, _manifest(tmp_path)))
+    assert "low_density (cpu, 10.00M steps; trained on the earlier crowd) |" in md
+
+
 def test_rows_mixing_checkpoints_are_refused(tmp_path):
     one = {"model": "cpu", "steps": 100, "init_steps": 0}
     recs = [
