@@ -45,7 +45,7 @@ BASELINES := --planner orca --planner orca_full --planner sfm --planner linear
 SUITES := low_density high_density square_crossing corridor bottleneck obstacle_field \
 	multi_robot randomized_humans
 # the learned baselines whose checkpoints ship (planners/checkpoints/NAME_DENSITY.pt), each
-# tested on both densities (SPEC section 6: train low / test high measures generalisation)
+# tested on both densities (docs/definitions.md §6: train low / test high measures generalisation)
 CHECKPOINTS := $(sort $(wildcard planners/checkpoints/*.pt))
 LEARNED := $(foreach f,$(CHECKPOINTS),--planner \
 	$(shell b=$$(basename $(f) .pt); echo "$${b%_*}:density=$${b##*_}"))

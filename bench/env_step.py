@@ -35,7 +35,7 @@ from crowdbench.scenario import resolve_scenario
 from crowdbench.sim import CrowdSim, step_many
 
 SCENARIO = "high_density"
-DT = 0.25  # s: SPEC section 1's control step
+DT = 0.25  # s: the control step (docs/definitions.md §1)
 AGENTS = 21  # the robot and 20 humans
 BATCH = 64  # worlds of the batched run, as the training VecEnv steps them
 STEPS_SINGLE = 1000  # control steps of a timed single-world run

@@ -29,10 +29,10 @@ import numpy as np
 from crowdbench.observation import observe
 from planners.social_force import SocialForce
 
-DT = 0.25  # s: SPEC section 1's control step, also given to pysocialforce as step_width
+DT = 0.25  # s: the control step (docs/definitions.md §1), also pysocialforce's step_width
 STEPS = 40  # control steps per timed run (10 s of simulated time)
 REPEATS = 3  # timed runs per case; the best is reported
-RADIUS = 0.3  # m: every disc of SPEC section 1
+RADIUS = 0.3  # m: every disc of docs/definitions.md §1
 SCENES = (  # (label, scenes in the batch, agents per scene, circle radius in m)
     ("64 x 21 batched", 64, 21, 6.0),
     ("single 5", 1, 5, 4.0),

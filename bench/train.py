@@ -3,10 +3,10 @@
 Run ``python bench/train.py`` (about two minutes on 2 cores). For each model size and env
 count it
 
-1. builds the real pipeline (``CrowdVecEnv`` + rsl-rl runner with ``CrowdPPO``, SPEC 6's PPO
-   settings: 30 steps per env, 5 epochs x 2 mini-batches), runs one warm-up iteration, then
-   times ``ITERATIONS`` iterations: **PPO env-steps/s**, recording every observation, reward
-   and done the env returned;
+1. builds the real pipeline (``CrowdVecEnv`` + rsl-rl runner with ``CrowdPPO``, the PPO
+   settings of docs/definitions.md §6: 30 steps per env, 5 epochs x 2 mini-batches), runs one
+   warm-up iteration, then times ``ITERATIONS`` iterations: **PPO env-steps/s**, recording
+   every observation, reward and done the env returned;
 2. replays the same rollouts without the env: the same ``act`` forwards, storage and GAE, and
    the same updates, on the recorded observations: **the network-only ceiling**;
 3. prints their ratio (the share of wall time the network gets; the targets on 2 cores are
@@ -131,7 +131,9 @@ def main() -> None:
     parser.add_argument(
         "--update-threads", type=int, default=0, help="torch threads of the update (0: --threads)"
     )
-    parser.add_argument("--mini-batches", type=int, default=2, help="PPO mini-batches (SPEC: 2)")
+    parser.add_argument(
+        "--mini-batches", type=int, default=2, help="PPO mini-batches (docs/definitions.md §6: 2)"
+    )
     parser.add_argument("--profile", action="store_true", help="cProfile the env alone")
     args = parser.parse_args()
     print(
