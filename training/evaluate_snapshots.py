@@ -4,7 +4,8 @@ Run ``python training/evaluate_snapshots.py CONFIG.yaml --out RUN [--seed 500]
 [--episodes 100]``. Every training state of the run (``RUN/checkpoints/step_<steps>.pt``
 and ``last.pt``) is exported to a temporary policy file and played on ``--episodes``
 episodes of seed ``--seed`` of the run's training suite, by the suite runner (the same path
-as a leaderboard run); one line per state: steps, success, collision and timeout rates.
+as a leaderboard run); one line per state: steps, success, collision and timeout rates,
+the curvature discontinuity ratio ``M_cdr`` and the composite ``F`` of these episodes.
 
 Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
 (the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
@@ -18,8 +19,11 @@ import re
 import tempfile
 from pathlib import Path
 
+from crowdbench.leaderboard import RECORD_KEYS
+from crowdbench.metrics import EpisodeRecord, compute_metrics
 from crowdbench.registry import resolve
 from crowdbench.runner import read_results, run_suite
+from crowdbench.scoring import score
 from crowdbench.training.train import load_config, load_state, training_scenario
 from planners.intention_gru.model import save_policy
 
@@ -47,7 +51,10 @@ def main() -> None:
     suite = training_scenario(cfg)
     planner_class = resolve(cfg.planner)
     print(f"{cfg.name}: {args.episodes} episodes of seed {args.seed} of {suite.name}")
-    print(f"{'state':<22} {'steps':>10} {'success':>8} {'collision':>9} {'timeout':>8}")
+    print(
+        f"{'state':<22} {'steps':>10} {'success':>8} {'collision':>9} {'timeout':>8} "
+        f"{'M_cdr':>6} {'F':>6}"
+    )
     print("(the policy's mean action, as a planner acts)")
     with tempfile.TemporaryDirectory() as tmp:
         for state in states(Path(args.out)):
@@ -66,12 +73,14 @@ def main() -> None:
                 workers=args.workers,
                 progress=False,
             )
-            outcomes = [r["outcome"] for r in read_results(results)]
-            n = len(outcomes)
-            rates = [outcomes.count(o) / n for o in ("success", "collision", "timeout")]
+            rows = read_results(results)
+            records = [EpisodeRecord.from_dict({k: r[k] for k in RECORD_KEYS}) for r in rows]
+            metrics = compute_metrics(records)
+            scores = score(metrics, tau_S=suite.scoring.tau_S)
             print(
-                f"{state.name:<22} {runner.env_steps:>10} "
-                f"{rates[0]:>8.1%} {rates[1]:>9.1%} {rates[2]:>8.1%}",
+                f"{state.name:<22} {runner.env_steps:>10} {metrics['M_sr']:>8.1%} "
+                f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f} "
+                f"{scores['F']:>6.3f}",
                 flush=True,
             )
 
