@@ -40,8 +40,9 @@ demo: $(STAMP)
 		--planner sfm --planner linear --seeds 2 --episodes 25 --out runs/demo
 	$(BIN)/crowdbench leaderboard runs/demo --out runs/demo/leaderboard
 
-# the published protocol (10 seeds x 500 episodes) for the model-based baselines
-BASELINES := --planner orca --planner orca_full --planner sfm --planner linear
+# the published protocol (10 seeds x 500 episodes) for the model-based baselines (crowdsim_sf:
+# CrowdSim's own social force robot, the "SF" of papers built on CrowdNav)
+BASELINES := --planner orca --planner orca_full --planner sfm --planner crowdsim_sf --planner linear
 SUITES := low_density high_density square_crossing corridor bottleneck obstacle_field \
 	multi_robot randomized_humans
 # the learned baselines whose checkpoints ship (planners/checkpoints/NAME_DENSITY.pt), each
