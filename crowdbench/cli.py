@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from crowdbench.config import ConfigError
+from crowdbench.config import ConfigError, check_field
 from crowdbench.registry import UnknownPlannerError
 from crowdbench.render_cli import (
     add_plot_training_parser,
@@ -30,7 +31,13 @@ USER_ERRORS: tuple[type[BaseException], ...] = (
     UnknownPlannerError,
     FileNotFoundError,
     IsADirectoryError,
+    NotADirectoryError,
+    FileExistsError,
     PermissionError,
+)
+ALLOW_IMPORT_HELP = (
+    "a 'pkg.mod:Class' planner the results name that may be imported (repeatable): a name "
+    "read from a file is never imported otherwise"
 )
 
 
@@ -58,19 +65,26 @@ def _parser() -> argparse.ArgumentParser:
         help="planner under test (repeatable): a registered name, 'pkg.mod:Class', or "
         "NAME:key=value,key=value for parameters; default: the suite's 'planners' list",
     )
-    run.add_argument("--seeds", type=_positive, help="number of seeds S (default: the suite's)")
     run.add_argument(
-        "--episodes", type=_positive, help="episodes per seed E (default: the suite's)"
+        "--seeds", type=_protocol("seeds"), help="number of seeds S (default: the suite's)"
     )
-    run.add_argument("--first-seed", type=_non_negative, help="first seed (default: the suite's)")
-    run.add_argument("--workers", type=_positive, help="worker processes (default: every core)")
+    run.add_argument(
+        "--episodes", type=_protocol("episodes"), help="episodes per seed E (default: the suite's)"
+    )
+    run.add_argument(
+        "--first-seed", type=_protocol("first_seed"), help="first seed (default: the suite's)"
+    )
+    run.add_argument(
+        "--workers", type=_workers, help="worker processes, up to 256 (default: every core)"
+    )
     run.add_argument("--out", required=True, help="output folder (a rerun resumes it)")
     run.add_argument(
         "--planner-timeout",
-        type=float,
+        type=_timeout,
         default=30.0,
         metavar="S",
-        help="limit on one planner call in seconds; a call past it is a planner_error (30)",
+        help="limit on one planner call in seconds, up to 86400; a call past it is a "
+        "planner_error; 0: no limit (30)",
     )
     run.add_argument(
         "--backend",
@@ -107,6 +121,8 @@ def _parser() -> argparse.ArgumentParser:
     ve.add_argument("results", help="a results.jsonl file or the folder holding it")
     ve.add_argument("--sample", type=_positive, default=20, help="episodes to replay (20)")
     ve.add_argument("--seed", type=_non_negative, default=0, help="seed of the sampling (0)")
+    ve.add_argument("--allow-import", action="append", default=[], metavar="NAME",
+                    help=ALLOW_IMPORT_HELP)  # fmt: skip
 
     add_train_arguments(sub.add_parser("train", help="train a learned policy with rsl-rl PPO"))
 
@@ -124,9 +140,53 @@ def _positive(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected a positive integer, got {text[:40]!r}"
+        ) from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _protocol(field: str) -> Any:
+    """An argparse type: an integer within the bounds the suite file's ``protocol.FIELD`` has."""
+
+    def parse(text: str) -> int:
+        from crowdbench.scenario import ProtocolSpec
+
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text[:40]!r}") from None
+        try:
+            check_field(ProtocolSpec, field, value, "value", key=field)
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc).partition(": ")[2]) from None
+        return value
+
+    parse.__name__ = field  # argparse names the type in some messages
+    return parse
+
+
+def _workers(text: str) -> int:
+    value = _positive(text)
+    if value > 256:  # runner.MAX_WORKERS, not imported here: the parser starts fast
+        raise argparse.ArgumentTypeError(f"expected at most 256 workers, got {text}")
+    return value
+
+
+def _timeout(text: str) -> float | None:
+    """Seconds in (0, 86400], or 0 for no limit."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text[:40]!r}") from None
+    if value == 0:
+        return None
+    if not (math.isfinite(value) and 0 < value <= 86_400):
+        raise argparse.ArgumentTypeError(
+            f"expected seconds in (0, 86400], or 0 for no limit, got {text[:40]!r}"
+        )
     return value
 
 
@@ -169,7 +229,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         first_seed=args.first_seed,
         workers=args.workers,
         progress=not args.no_progress,
-        planner_timeout=args.planner_timeout if args.planner_timeout > 0 else None,
+        planner_timeout=args.planner_timeout,
         backend=args.backend,
         address=args.address,
     )
@@ -179,6 +239,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_leaderboard(args: argparse.Namespace) -> int:
     from crowdbench import leaderboard
+    from crowdbench.runner import out_folder
+
+    out_folder(args.out)  # before any work: a bad --out is the first thing to hear of
 
     def warn(msg: str) -> None:
         print(f"crowdbench: warning: {msg}", file=sys.stderr)
@@ -255,7 +318,9 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 def _cmd_verify(args: argparse.Namespace) -> int:
     from crowdbench.runner import verify
 
-    checked, problems, code = verify(args.results, sample=args.sample, rng_seed=args.seed)
+    checked, problems, code = verify(
+        args.results, sample=args.sample, rng_seed=args.seed, allow_import=args.allow_import
+    )
     for line in problems:
         print(f"mismatch: {line}")
     status = "reproduced exactly" if not problems else f"{len(problems)} did not reproduce"
@@ -325,6 +390,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("crowdbench: interrupted (a rerun of the same command resumes)", file=sys.stderr)
         return 130
+    except RecursionError:  # a YAML or JSON file nested thousands deep
+        print("crowdbench: error: input nested too deeply to read", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

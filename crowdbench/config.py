@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
@@ -91,7 +92,7 @@ def build(cls: type[T], data: Mapping[str, Any] | None, source: str, path: str =
     unknown = [k for k in data if k not in fields]
     if unknown:
         raise ConfigError(
-            f"{source}: {_join(path, str(unknown[0]))}: unknown key (allowed: "
+            f"{source}: {_join(path, unknown[0])}: unknown key (allowed: "
             f"{', '.join(sorted(fields))})"
         )
     hints = typing.get_type_hints(cls)
@@ -123,13 +124,34 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
-def _join(path: str, key: str) -> str:
-    shown = key if key.isprintable() and key.strip() == key and key else repr(key)
+def _join(path: str, key: Any) -> str:
+    if not isinstance(key, str):
+        key = _short(key)
+    shown = key if key.isprintable() and key.strip() == key and key else _short(key)
     return f"{path}.{shown}" if path else shown
 
 
+# a bounded repr: a YAML alias bomb (a few lines that expand to 10^9 items) or a 10 MB string
+# is shown in a few dozen characters, never built in full
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 3
+_REPR.maxtuple = _REPR.maxlist = _REPR.maxarray = _REPR.maxdict = 4
+_REPR.maxset = _REPR.maxfrozenset = _REPR.maxdeque = 4
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlong = 40
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """``repr(value)``, bounded in size and in the time it takes."""
+    try:
+        text = _REPR.repr(value)
+    except (ValueError, RecursionError):  # an int past Python's 4300-digit repr limit
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _kind(value: Any) -> str:
-    return f"{type(value).__name__} {value!r}"[:80]
+    return _short(f"{type(value).__name__} {_short(value)}")
 
 
 def _type_name(tp: Any) -> str:
@@ -176,10 +198,10 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: {key}: expected a mapping with a 'type' key")
         kind = value.get("type")
-        if kind not in variants:
+        if not isinstance(kind, str) or kind not in variants:
             raise ConfigError(
                 f"{source}: {_join(key, 'type')}: expected one of {', '.join(variants)}, "
-                f"got {kind!r}"
+                f"got {_kind(kind)}"
             )
         rest = {k: v for k, v in value.items() if k != "type"}
         return build(variants[kind], rest, source, key)
@@ -196,7 +218,7 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
     if tp is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             if not math.isfinite(value):
-                raise ConfigError(f"{source}: {key}: expected a finite number, got {value!r}")
+                raise ConfigError(f"{source}: {key}: expected a finite number, got {_short(value)}")
             return float(value)
         raise ConfigError(f"{source}: {key}: expected a number, got {_kind(value)}")
     if tp is str:
@@ -220,7 +242,7 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: {key}: expected a mapping, got {_kind(value)}")
         return {
-            _convert(kt, k, source, key): _convert(vt, v, source, _join(key, str(k)))
+            _convert(kt, k, source, key): _convert(vt, v, source, _join(key, k))
             for k, v in value.items()
         }
     raise TypeError(f"unsupported parameter type {tp!r} at {key}")
@@ -245,7 +267,9 @@ def _check_bounds(f: dataclasses.Field, value: Any, source: str, key: str) -> No
         ):
             if bound is not None and not ok(v, bound):
                 unit = f" {meta['unit']}" if meta.get("unit") else ""
-                raise ConfigError(f"{source}: {key}: must be {op} {bound}{unit}, got {v!r}")
+                raise ConfigError(
+                    f"{source}: {key}: must be {op} {bound}{unit}, got {_short(v)}"
+                )
 
 
 def check_field(cls: type, name: str, value: Any, source: str, key: str | None = None) -> Any:

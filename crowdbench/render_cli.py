@@ -17,6 +17,8 @@ from crowdbench.config import ConfigError
 DISC_INTERVAL = 4.0  # s: default time between the instants whose discs a figure draws
 STATIC_SUFFIXES = (".png", ".pdf", ".svg")
 ANIMATION_SUFFIXES = (".gif", ".mp4")
+MAX_FPS = 240
+MIN_DPI, MAX_DPI = 10.0, 1200.0
 
 
 def _episode_arg(text: str) -> tuple[int, int]:
@@ -61,17 +63,57 @@ def add_render_parser(sub: Any) -> argparse.ArgumentParser:
         help=f"figure: time between the instants whose discs are drawn (default {DISC_INTERVAL:g})",
     )
     p.add_argument("--animate", action="store_true", help="write an animation (.gif or .mp4)")
-    p.add_argument("--fps", type=int, help="animation frames per second (default: 2x real time)")
-    p.add_argument("--dpi", type=float, help="resolution in dots per inch")
+    p.add_argument(
+        "--fps",
+        type=_bounded(int, 1, MAX_FPS),
+        help=f"animation frames per second, 1 to {MAX_FPS} (default: 2x real time)",
+    )
+    p.add_argument(
+        "--dpi",
+        type=_bounded(float, MIN_DPI, MAX_DPI),
+        help=f"resolution in dots per inch, {MIN_DPI:g} to {MAX_DPI:g}",
+    )
     p.add_argument("--out", required=True, help="FILE.png|.pdf|.svg, or with --animate .gif|.mp4")
+    p.add_argument(
+        "--allow-import",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a 'pkg.mod:Class' planner the results name that may be imported (repeatable): "
+        "a name read from a file is never imported otherwise",
+    )
     return p
+
+
+def _bounded(kind: type, lo: float, hi: float) -> Any:
+    """An argparse type: a number of ``kind`` in ``[lo, hi]``."""
+
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'an integer' if kind is int else 'a number'}, got {text[:40]!r}"
+            ) from None
+        if not lo <= value <= hi:  # False for NaN too
+            raise argparse.ArgumentTypeError(f"expected {lo:g} to {hi:g}, got {text[:40]!r}")
+        return value
+
+    return parse
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     """Run ``crowdbench render``; user errors raise :class:`ConfigError` or ``ResultsError``."""
+    from crowdbench.registry import only_registered
     from crowdbench.render import ANIMATION_DPI, FIGURE_DPI, animate_episode, plot_episode
+    from crowdbench.runner import out_folder
 
+    if not args.out.strip():
+        raise ConfigError("--out: empty path (give FILE.png, .pdf, .svg, .gif or .mp4)")
     out = Path(args.out)
+    if out.is_dir():
+        raise ConfigError(f"--out {out}: is a folder (give a file name)")
+    out_folder(out.parent)
     suffix = out.suffix.lower()
     seed, k = args.episode
     animate = args.animate or suffix in ANIMATION_SUFFIXES
@@ -79,9 +121,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise ConfigError(f"--out {out}: an animation is written as .gif or .mp4")
     if not animate and args.fps is not None:
         raise ConfigError("--fps is for animations (--animate)")
-    if not args.interval > 0:
-        raise ConfigError(f"--interval: expected a time > 0 s, got {args.interval}")
-    with warnings.catch_warnings(record=True) as caught:
+    if not 0 < args.interval <= 1e6:
+        raise ConfigError(f"--interval: expected a time in (0, 1e6] s, got {args.interval}")
+    with warnings.catch_warnings(record=True) as caught, only_registered(args.allow_import):
         warnings.simplefilter("always")
         if animate:
             path = animate_episode(
@@ -122,8 +164,11 @@ def cmd_plot_training(args: argparse.Namespace) -> int:
         raise ConfigError(f"{logdir}: no training log (expected {log})")
     if not read_progress(log):
         raise ConfigError(f"{log}: no iteration logged yet")
+    from crowdbench.runner import out_folder
+
     out = Path(args.out)
     if out.suffix.lower() not in STATIC_SUFFIXES:
         raise ConfigError(f"--out {out}: learning curves are written as .png, .pdf or .svg")
+    out_folder(out.parent)
     print(f"wrote {plot_training(logdir, out)}")
     return 0

@@ -124,7 +124,11 @@ def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
             key, sep, value = pair.partition("=")
             if not sep or not key.strip():
                 raise ValueError(f"planner {text!r}: bad parameter {pair!r} (expected key=value)")
-            params[key.strip()] = yaml.safe_load(value)
+            try:
+                params[key.strip()] = yaml.safe_load(value)
+            except yaml.YAMLError as exc:
+                problem = getattr(exc, "problem", None) or "invalid YAML"
+                raise ValueError(f"planner {text[:200]!r}: {key.strip()}: {problem}") from None
     return PlannerChoice(name, params)
 
 
@@ -185,7 +189,12 @@ def build_sim(scenario: Scenario, choice: PlannerChoice, watch: Watch = pool.wat
             json.dumps(identity)  # records are JSON: fail here, not in the parent's write
     except BaseException as exc:  # noqa: BLE001 - any failure of plugin code is the planner's
         return _cut(f"planner {choice.label} could not be built: {pool.describe(exc)}")
-    return Built(CrowdSim(scenario, robot_planner=planner), planner, identity)
+    try:
+        sim = CrowdSim(scenario, robot_planner=planner)
+    except Exception as exc:  # noqa: BLE001 - values that validate but do not build a scene
+        message = f"{scenario.name}: the scene cannot be set up: {pool.describe(exc)}"
+        raise ConfigError(message) from None
+    return Built(sim, planner, identity)
 
 
 def episode_record(
@@ -324,14 +333,14 @@ def _worker_setup(
 
         def play(job: Job) -> list[dict[str, Any]] | _Fatal:
             choice = choices[job.planner]
-            if job.planner not in built:
-                built[job.planner] = b = build_sim(scenario, choice)
-                if isinstance(b, Built):
-                    tell((job.planner, b.identity))
-            b = built[job.planner]
-            if isinstance(b, str):
-                return failed_records(scenario, choice, job, code, b)
             try:
+                if job.planner not in built:
+                    built[job.planner] = b = build_sim(scenario, choice)
+                    if isinstance(b, Built):
+                        tell((job.planner, b.identity))
+                b = built[job.planner]
+                if isinstance(b, str):
+                    return failed_records(scenario, choice, job, code, b)
                 return episode_record(b, scenario, choice, job.seed, job.episode, code)
             except ConfigError as exc:
                 return _Fatal(str(exc))
@@ -485,6 +494,8 @@ def run_suite(
     check_counts(seeds=n_seeds, episodes=n_eps, first_seed=s0)
     check_timeout(planner_timeout)
     check_episode_length(scenario)
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(f"workers: expected 1 to {MAX_WORKERS}, got {workers}")
     out = out_folder(out)
     path = out / RESULTS_NAME
     digest = scenario.digest()
@@ -678,6 +689,7 @@ def _write_manifest(
 MAX_EPISODE_STEPS = 1_000_000  # control steps of one episode: time_limit / dt
 MAX_PLANNER_TIMEOUT = 86_400.0  # s
 MAX_SETTINGS = 10_000  # planner settings a suite's sweeps may expand to
+MAX_WORKERS = 256  # worker processes of a local run
 
 
 def check_counts(*, seeds: int, episodes: int, first_seed: int, source: str = "run") -> None:

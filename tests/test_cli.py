@@ -28,11 +28,11 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (("run", "missing.yaml", "--planner", "orca", "--out", "X"), "no such file"),
         (
             ("run", "low_density", "--planner", "orca", "--seeds", "0", "--out", "X"),
-            "positive integer",
+            "seeds: must be >= 1",
         ),
         (
             ("run", "low_density", "--planner", "orca", "--episodes", "x", "--out", "X"),
-            "positive integer",
+            "expected an integer",
         ),
         (("run", "low_density", "--planner", "orca:horizon=2", "--out", "X"), "unknown key"),
         (("run", "low_density", "--planner", "orca", "--planner", "orca", "--out", "X"), "twice"),
