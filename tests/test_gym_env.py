@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium
@@ -23,6 +25,15 @@ def test_an_id_per_shipped_suite():
     ids = register_envs()  # idempotent: import crowdbench registered them already
     assert ids == [env_id(s) for s in shipped_suites()]
     assert {i for i in gymnasium.registry if i.startswith("crowdbench/")} == set(ids)
+
+
+def test_an_id_that_names_its_module_needs_no_import():
+    code = (
+        "import gymnasium, sys; env = gymnasium.make('crowdbench:crowdbench/LowDensity-v0'); "
+        "assert 'crowdbench' in sys.modules; print(env.spec.id)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "crowdbench/LowDensity-v0"
 
 
 @pytest.mark.parametrize("suite", sorted(shipped_suites()))
