@@ -15,11 +15,14 @@ Scores are the means over seeds shown in the table. Pass the fragment to
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import ParamSpec, TypeVar
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -27,6 +30,23 @@ from matplotlib.projections.polar import PolarAxes
 
 from crowdbench.leaderboard import Board, Row
 from crowdbench.scoring import DEFAULT_WEIGHTS, Weights
+
+P = ParamSpec("P")
+R = TypeVar("R")
+def plain_text(fn: Callable[P, R]) -> Callable[P, R]:
+    """Run ``fn`` with matplotlib reading every text as plain text (no mathtext, no TeX).
+
+    Wrap both the functions that create text and those that draw it: tick labels are made
+    when the figure is drawn.
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        # labels are data (suite names, planner labels): a "$" in one is a dollar, not TeX
+        with matplotlib.rc_context({"text.usetex": False, "text.parse_math": False}):
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 PARTS = (
     ("F_saf", "saf", "safety"),
@@ -46,6 +66,7 @@ BAR_INCHES = 0.42
 """Height of one planner's bar (in)."""
 
 
+@plain_text
 def _png(fig: Figure) -> str:
     """The figure as a base64 PNG data URI."""
     buf = io.BytesIO()
@@ -65,6 +86,7 @@ def _mean0(row: Row, key: str) -> float:
     return 0.0 if math.isnan(value) else float(value)
 
 
+@plain_text
 def composite_chart(board: Board, weights: Weights = DEFAULT_WEIGHTS) -> Figure:
     """Stacked horizontal bars: each planner's ``F`` as its five weighted parts, best on top."""
     rows = board.rows
@@ -91,6 +113,7 @@ def composite_chart(board: Board, weights: Weights = DEFAULT_WEIGHTS) -> Figure:
     return fig
 
 
+@plain_text
 def radar_chart(board: Board) -> Figure:
     """The five scores (0 to 1, outward is better) of each planner on one radar."""
     fig = _figure(4.6, 4.4)
@@ -116,6 +139,7 @@ def radar_chart(board: Board) -> Figure:
     return fig
 
 
+@plain_text
 def leaderboard_charts(boards: Sequence[Board], weights: Weights = DEFAULT_WEIGHTS) -> str:
     """HTML with, per suite, the composite chart and the radar of scores as embedded PNGs.
 

@@ -2,8 +2,10 @@
 
 A row is a (planner, training scenario) pair. Its metrics (SPEC section 3) and scores
 (section 4) are computed per seed, then reported as the mean over seeds with the standard
-deviation; rows are ranked by mean composite ``F`` (the rank the CSV and the HTML page show)
-and the best value of every column is marked. The layout follows the published table: rows
+deviation; rows are ranked by mean composite ``F`` (the rank the CSV and the HTML page show),
+except that a row with planner errors ranks below every row without (its ``F`` scores
+episodes the planner did not finish: a planner that fails every episode collides with
+nobody), and the best value of every column is marked. The layout follows the published table: rows
 grouped by training scenario (none for the model-based planners, then low density, then high
 density), ranked by ``F`` within a group; method, what it was trained on (suite, model config,
 steps), composite, the five scores, then the metrics with units.
@@ -23,7 +25,13 @@ from pathlib import Path
 from typing import Any
 
 from crowdbench.metrics import EpisodeRecord, compute_metrics
-from crowdbench.runner import RESULTS_NAME, ResultsError, load_manifest, read_results
+from crowdbench.runner import (
+    RESULTS_NAME,
+    ResultsError,
+    load_manifest,
+    out_folder,
+    read_results,
+)
 from crowdbench.scoring import Summary, aggregate, score
 
 RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")
@@ -75,7 +83,9 @@ class Row:
 
     @property
     def name(self) -> str:
-        """Display name."""
+        """Display name: the planner, marked where some of its episodes are planner errors."""
+        if self.errors:
+            return f"{self.planner} ({self.errors} planner errors)"
         return self.planner
 
     @property
@@ -166,9 +176,15 @@ def build_boards(
                 f"suite {suite}: scenario {hashes[-1]} is not in any scenarios.json beside the "
                 "results: its scorer parameters are unknown"
             )
-        tau_s = float(defn["scoring"]["tau_S"])
+        try:
+            tau_s = float(defn["scoring"]["tau_S"])
+        except (KeyError, TypeError, ValueError):
+            raise ResultsError(
+                f"suite {suite}: scenario {hashes[-1]} in scenarios.json has no scoring.tau_S"
+            ) from None
         rows = _rows(recs, tau_s, suite)
-        rows.sort(key=lambda row: (-_nan_low(row.mean("F")), row.planner))
+        # complete rows first: planner errors rank a row below every row without them
+        rows.sort(key=lambda row: (row.errors > 0, -_nan_low(row.mean("F")), row.planner))
         for rank, row in enumerate(rows, start=1):
             row.rank = rank
         rows.sort(key=lambda row: (row.group_key(), row.rank))
@@ -250,9 +266,9 @@ def to_markdown(boards: Sequence[Board]) -> str:
         cols = _columns(b)
         seeds = sorted({r.n_seeds for r in b.rows})
         eps = sorted({r.n_episodes for r in b.rows})
-        out.write(f"## {b.suite}\n\n")
+        out.write(f"## {_md(b.suite)}\n\n")
         if b.description:
-            out.write(f"{b.description}\n\n")
+            out.write(f"{_md(b.description)}\n\n")
         out.write(
             f"Mean ± standard deviation over seeds; seeds per row: {', '.join(map(str, seeds))}; "
             f"episodes per row: {', '.join(map(str, eps))}; tau_S = {b.tau_S}; scenario "
@@ -269,7 +285,7 @@ def to_markdown(boards: Sequence[Board]) -> str:
                 if best is not None and math.isclose(r.mean(c.key), best, rel_tol=1e-12):
                     text = f"**{text}**"
                 cells.append(text)
-            out.write(f"| {r.planner} | {r.trained_on} | " + " | ".join(cells) + " |\n")
+            out.write(f"| {_md(r.name)} | {_md(r.trained_on)} | " + " | ".join(cells) + " |\n")
         out.write("\n")
     return out.getvalue()
 
@@ -280,21 +296,33 @@ def to_csv(boards: Sequence[Board]) -> str:
     keys = [c.key for c in COLUMNS]
     writer = csv.writer(out)
     head = ["suite", "rank", "planner", "training", "training_model", "training_steps"]
-    head += ["training_init_steps", "n_seeds", "n_episodes"]
+    head += ["training_init_steps", "n_seeds", "n_episodes", "planner_errors"]
     for k in keys:
         head += [f"{k}_mean", f"{k}_std", f"{k}_ci95"]
     writer.writerow(head)
     for b in boards:
         for r in b.rows:
             run = r.training_run or {}
-            line: list[Any] = [b.suite, r.rank, r.planner, r.training or ""]
-            line += [run.get("model", ""), run.get("steps", ""), run.get("init_steps", "")]
-            line += [r.n_seeds, r.n_episodes]
+            line: list[Any] = [_cell(b.suite), r.rank, _cell(r.planner), _cell(r.training or "")]
+            line += [_cell(run.get("model", "")), run.get("steps", ""), run.get("init_steps", "")]
+            line += [r.n_seeds, r.n_episodes, r.errors]
             for k in keys:
                 s = r.stats.get(k, Summary(math.nan, math.nan, math.nan))
                 line += [_num(s.mean), _num(s.std), _num(s.ci95)]
             writer.writerow(line)
     return out.getvalue()
+
+
+def _md(text: str) -> str:
+    """Text as plain text in markdown: HTML escaped, no table breaks, on one line."""
+    return " ".join(html.escape(str(text)).replace("|", "\\|").split())
+
+
+def _cell(text: Any) -> Any:
+    """A CSV text cell that a spreadsheet will not read as a formula (OWASP's rule)."""
+    if isinstance(text, str) and text[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        return "'" + text
+    return text
 
 
 def _num(x: float) -> str:
@@ -317,7 +345,7 @@ def to_html(boards: Sequence[Board], title: str = "crowdbench leaderboard", extr
         parts.append("</tr></thead><tbody>")
         for r in b.rows:
             parts.append(
-                f"<tr><td data-v='{r.rank}'>{r.rank}</td><td>{html.escape(r.planner)}</td>"
+                f"<tr><td data-v='{r.rank}'>{r.rank}</td><td>{html.escape(r.name)}</td>"
                 f"<td>{html.escape(r.trained_on)}</td>"
             )
             for c in cols:
@@ -374,8 +402,7 @@ document.querySelectorAll('table.board').forEach(function(t){
 
 def write(boards: Sequence[Board], out: str | Path, extra_html: str = "") -> list[Path]:
     """Write ``leaderboard.md``, ``leaderboard.csv``, ``leaderboard.html`` and a JSON summary."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = out_folder(out)
     files = {
         "leaderboard.md": "# crowdbench leaderboard\n\n" + to_markdown(boards),
         "leaderboard.csv": to_csv(boards),
@@ -396,6 +423,7 @@ def write(boards: Sequence[Board], out: str | Path, extra_html: str = "") -> lis
                                 "rank": r.rank,
                                 "n_seeds": r.n_seeds,
                                 "n_episodes": r.n_episodes,
+                                "planner_errors": r.errors,
                                 **{k: s._asdict() for k, s in r.stats.items()},
                             }
                             for r in b.rows

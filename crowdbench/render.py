@@ -39,6 +39,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 from matplotlib.patheffects import withStroke
 
+from crowdbench.charts import plain_text
 from crowdbench.config import ConfigError
 from crowdbench.metrics import TAU_K, curvature_changes, merge_close_points
 from crowdbench.render_cli import ANIMATION_SUFFIXES, DISC_INTERVAL, STATIC_SUFFIXES
@@ -364,6 +365,7 @@ def _offscreen(
     return fig
 
 
+@plain_text
 def scene_frame(sim: Any) -> np.ndarray:
     """The current state of a :class:`crowdbench.sim.CrowdSim` as an RGB ``uint8`` image.
 
@@ -390,6 +392,7 @@ def scene_frame(sim: Any) -> np.ndarray:
     return frame
 
 
+@plain_text
 def show_frame(frame: np.ndarray, figure: Any) -> Any:
     """Show ``frame`` in a window (``render_mode="human"``), reusing ``figure`` if open."""
     import matplotlib.pyplot as plt
@@ -730,6 +733,7 @@ def _colorbar(fig: Figure, axes: Sequence[Axes], tau_k: float) -> None:
     cbar.set_ticklabels([f"\u03c4k = {t:.2f}" if t == tau_k else f"{t:.2f}" for t in ticks])
 
 
+@plain_text
 def plot_episode(
     results_paths: str | Path | Sequence[str | Path],
     seed: int,
@@ -867,6 +871,7 @@ def _draw_panel(
     return stats
 
 
+@plain_text
 def animate_episode(
     results_paths: str | Path | Sequence[str | Path],
     seed: int,

@@ -129,3 +129,52 @@ def test_rows_mixing_checkpoints_are_refused(tmp_path):
     ]
     with pytest.raises(ResultsError, match="mix 2 checkpoints"):
         lb.build_boards(recs, _manifest(tmp_path))
+
+
+def test_rows_with_planner_errors_are_marked_and_rank_below_complete_rows(tmp_path):
+    # a planner that fails every episode collides with nobody: F 0.4, above one that collides
+    recs = [_rec("crashes", 0, k, "planner_error") for k in range(10)]
+    recs += [_rec("collides", 0, k, "collision" if k < 5 else "success") for k in range(10)]
+    recs += [_rec("once", 0, k, "planner_error" if k == 0 else "success") for k in range(10)]
+    boards = lb.build_boards(recs, _manifest(tmp_path))
+    rows = boards[0].rows
+    by_name = {r.planner: r for r in rows}
+    assert by_name["crashes"].mean("F") > by_name["collides"].mean("F")  # the trap
+    assert [r.planner for r in rows] == ["collides", "once", "crashes"]
+    assert [r.rank for r in rows] == [1, 2, 3]
+    md = lb.to_markdown(boards)
+    assert "| crashes (10 planner errors) |" in md and "| once (1 planner errors) |" in md
+    assert "| collides |" in md
+    table = list(csv.DictReader(io.StringIO(lb.to_csv(boards))))
+    assert [(t["planner"], t["planner_errors"]) for t in table] == [
+        ("collides", "0"), ("once", "1"), ("crashes", "10")
+    ]
+
+
+def test_markup_and_formulas_in_names_stay_plain_text(tmp_path):
+    suite = "=HYPERLINK(\"http://x\")<script>alert(1)</script>|x"
+    planner = "+cmd|' /C calc'!A0<img src=x onerror=alert(1)>"
+    recs = [dict(_rec(planner, 0, k, "success"), suite=suite) for k in range(3)]
+    boards = lb.build_boards(recs, _manifest(tmp_path))
+    md = lb.to_markdown(boards)
+    assert "<script>" not in md and "<img" not in md and "&lt;script&gt;" in md
+    assert "\\|x" in md  # a | would end the table cell
+    rows = list(csv.reader(io.StringIO(lb.to_csv(boards))))
+    assert rows[1][0] == "'" + suite and rows[1][2] == "'" + planner  # not formulas
+    page = lb.to_html(boards)
+    assert "<script>alert" not in page and "<img src=x" not in page
+
+
+def test_tex_markup_in_names_is_drawn_as_text(tmp_path, capsys):
+    from crowdbench.cli import main
+
+    out = tmp_path / "results"
+    out.mkdir()
+    _write_manifest(out, SPEC)
+    name = "$\\undefinedmacro$"
+    lines = [json.dumps(dict(_rec(name, 0, k, "success"), suite=name)) for k in range(3)]
+    (out / "results.jsonl").write_text("\n".join(lines) + "\n")
+    assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb"), "--quiet"]) == 0
+    written = sorted(p.name for p in (tmp_path / "lb").iterdir())
+    assert written == ["leaderboard.csv", "leaderboard.html", "leaderboard.json", "leaderboard.md"]
+    assert "data:image/png;base64," in (tmp_path / "lb" / "leaderboard.html").read_text()

@@ -17,6 +17,7 @@ import re
 import shutil
 import socket
 import subprocess
+import sys
 import time
 import urllib.error
 import urllib.request
@@ -438,3 +439,42 @@ def test_leaderboard_page_in_headless_chromium(tmp_path):
         assert order() == sorted(ranked)
     finally:
         browser.close()
+
+
+def _relabel(results: Path, dest: Path, **fields: str) -> Path:
+    """A copy of ``results`` whose records say ``fields`` (as a hand-edited file would)."""
+    dest.mkdir()
+    (dest / "scenarios.json").write_text((results / "scenarios.json").read_text())
+    lines = [json.dumps({**json.loads(line), **fields}) for line in
+             (results / RESULTS_NAME).read_text().splitlines() if '"linear"' in line]  # fmt: skip
+    (dest / RESULTS_NAME).write_text("\n".join(lines) + "\n")
+    return dest
+
+
+def test_tex_markup_in_a_planner_label_is_drawn_as_text(results, tmp_path):
+    name = "$\\undefinedmacro$"
+    copy = _relabel(results, tmp_path / "tex", planner=name)
+    out = tmp_path / "fig.png"
+    args = _cli("render", str(copy), "--episode", "0:0", "--out", str(out))
+    assert render_cli.cmd_render(args) == 0 and out.stat().st_size > 0
+
+
+def test_render_and_verify_never_import_a_module_a_results_file_names(results, tmp_path, capsys):
+    from crowdbench.cli import main
+
+    (tmp_path / "planted.py").write_text(
+        "from pathlib import Path\nPath(__file__).with_name('IMPORTED').write_text('x')\n"
+    )
+    copy = _relabel(results, tmp_path / "evil", planner_name="planted:Linear")
+    sys.path.insert(0, str(tmp_path))
+    try:
+        for argv in (
+            ["render", str(copy), "--episode", "0:0", "--out", str(tmp_path / "x.png")],
+            ["verify", str(copy)],
+        ):
+            assert main(argv) == 2
+            err = capsys.readouterr().err
+            assert "'planted:Linear' is not registered" in err and "--allow-import" in err
+        assert not (tmp_path / "IMPORTED").exists() and "planted" not in sys.modules
+    finally:
+        sys.path.remove(str(tmp_path))
