@@ -215,3 +215,59 @@ def test_only_changes_to_what_makes_results_mark_the_code_dirty(tmp_path):
     assert code_version(tmp_path)["commit"] == clean
     (tmp_path / "planners" / "p.py").write_text("x = 2\n")
     assert code_version(tmp_path)["commit"] == clean + "+dirty"
+
+
+def _verified(path: Path, lines: list[str]) -> list[str]:
+    from crowdbench.runner import verify
+
+    path.write_text("\n".join(lines) + "\n")
+    return verify(path, sample=100)[1]
+
+
+def test_verify_checks_completeness_and_every_scored_field(tmp_path):
+    path = run_suite(SUITE, ["linear"], tmp_path, seeds=2, episodes=3, workers=1, progress=False)
+    lines = path.read_text().splitlines()
+    assert _verified(path, lines) == []
+    # the last episode deleted: the run asked for 2 x 3 (kept in scenarios.json)
+    assert _verified(path, lines[:-1]) == ["linear: 1 episodes missing (seed:episode 1:2)"]
+    assert _verified(path, [*lines, lines[2]]) == [
+        "linear seed 0 episode 2 robot 0: recorded 2 times"
+    ]
+    rec = json.loads(lines[1])
+    rec["optimal_time"] += 1.0  # moves F_effic, so F
+    assert _verified(path, [lines[0], json.dumps(rec), *lines[2:]]) == [
+        "linear seed 0 episode 1 robot 0: optimal_time differs"
+    ]
+
+
+def test_verify_reports_a_torn_last_line(tmp_path):
+    from crowdbench.runner import verify
+
+    path = run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) - 40])
+    _, problems, _ = verify(path, sample=100)
+    assert any("torn last line" in p for p in problems)
+    assert any("episodes missing" in p for p in problems)
+
+
+@pytest.mark.parametrize(
+    "edit, fragment",
+    [
+        ({"seed": "zero"}, "'seed' is str, expected int"),
+        ({"positions": None}, "'positions' is NoneType, expected list"),
+        ({"episode": True}, "'episode' is bool, expected int"),
+    ],
+)
+def test_hand_edited_records_are_one_line_errors(tmp_path, capsys, edit, fragment):
+    from crowdbench.cli import main
+
+    path = run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join([lines[0], json.dumps({**json.loads(lines[1]), **edit})]) + "\n")
+    lb = str(tmp_path / "lb")
+    for argv in (["verify", str(tmp_path)], ["leaderboard", str(tmp_path), "--out", lb]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert "line 2: malformed episode record" in err and fragment in err, err
+        assert len(err.splitlines()) == 1
