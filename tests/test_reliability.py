@@ -184,3 +184,13 @@ def test_episodes_whose_worker_dies_keep_the_planner_s_training(tmp_path):
     records, manifest = leaderboard.collect([tmp_path])
     (board,) = leaderboard.build_boards(records, manifest)
     assert len(board.rows) == 1  # one row, not a crash-only row beside it
+
+
+def test_a_timeout_of_a_nanosecond_records_every_episode(tmp_path):
+    path = run_suite(
+        SUITE, ["linear"], tmp_path, seeds=1, episodes=2, workers=1, progress=False,
+        planner_timeout=1e-9,
+    )  # fmt: skip
+    recs = read_results(path)
+    assert len(recs) == 2
+    assert all("longer than 1e-09 s" in r["reason"] for r in recs)
