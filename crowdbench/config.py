@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import reprlib
 import types
 import typing
@@ -17,6 +18,10 @@ from collections.abc import Mapping
 from typing import Any, Literal, TypeVar, get_args, get_origin
 
 T = TypeVar("T")
+
+# a file name made of a value (a run name that becomes NAME.pt): no separator, no "..", no
+# leading "." or "-", so that it stays in the folder it is written to
+FILE_NAME = r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}"
 
 
 class ConfigError(ValueError):
@@ -35,6 +40,7 @@ def param(
     gt: float | None = None,
     le: float | None = None,
     lt: float | None = None,
+    pattern: str | None = None,
     factory: Any = None,
 ) -> Any:
     """Declare a dataclass field with its documentation, unit and numeric bounds.
@@ -44,9 +50,11 @@ def param(
         doc: one line saying what the parameter does.
         unit: the unit of the value (``"m"``, ``"s"``, ``"m/s"``, ``""`` for none).
         ge, gt, le, lt: inclusive / exclusive bounds checked by :func:`build`.
+        pattern: a regular expression a string value must match in full (:data:`FILE_NAME`
+            for a value that names a file).
         factory: a default factory, for mutable defaults.
     """
-    meta = {"doc": doc, "unit": unit, "ge": ge, "gt": gt, "le": le, "lt": lt}
+    meta = {"doc": doc, "unit": unit, "ge": ge, "gt": gt, "le": le, "lt": lt, "pattern": pattern}
     if factory is not None:
         return dataclasses.field(default_factory=factory, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -257,6 +265,9 @@ def _flat(value: Any) -> list[Any]:
 
 def _check_bounds(f: dataclasses.Field, value: Any, source: str, key: str) -> None:
     meta = f.metadata
+    pattern = meta.get("pattern")
+    if pattern is not None and isinstance(value, str) and not re.fullmatch(pattern, value):
+        raise ConfigError(f"{source}: {key}: must match {pattern}, got {_short(value)}")
     numbers = [v for v in _flat(value) if isinstance(v, (int, float)) and not isinstance(v, bool)]
     for v in numbers:
         for op, bound, ok in (
