@@ -9,8 +9,8 @@ CrowdSim's, with the difference and its 95 % interval.
     python bench/fidelity.py                      # 10 seeds x 500 episodes, four rows
     python bench/fidelity.py --seeds 1 --episodes 100 --workers 2
 
-The episodes are played exactly as the suite runner plays them (:func:`play`); episode ``k``
-of seed ``s`` is the suite's, so these figures are the leaderboard's ``orca`` rows.
+The episodes are played by the suite runner into ``--out`` (resumable); episode ``k`` of seed
+``s`` is the suite's, so the random-start rows are the leaderboard's ``orca`` rows.
 """
 
 from __future__ import annotations
@@ -19,20 +19,15 @@ import argparse
 import dataclasses
 import json
 import math
-import multiprocessing as mp
 import os
 import sys
 import time
 from collections import Counter
 from collections.abc import Sequence
-from typing import Any
+from pathlib import Path
 
-from tqdm import tqdm
-
-from crowdbench.registry import make_planner
-from crowdbench.runner import parse_planner
+from crowdbench.runner import parse_planner, read_results, run_suite
 from crowdbench.scenario import Scenario, resolve_scenario
-from crowdbench.sim import CrowdSim
 
 # CrowdSim's figures, measured on CrowdNav++'s own code (Shuijing725/CrowdNav_Prediction_AttnGraph,
 # its CrowdSimVarNum env with RVO2 built from source): ORCA robot, invisible robot,
@@ -61,58 +56,31 @@ def with_start(scenario: Scenario, start: str) -> Scenario:
     return scenario.replace(robots=robots)
 
 
-def play(sim: CrowdSim, seed: int, k: int) -> str:
-    """Episode ``k`` of ``seed`` with the sim's robot planner: the robot's outcome."""
-    sim.reset(seed, k)
-    while not sim.done:
-        sim.step(sim.planned(sim.observations()))
-    outcome = sim.robot_outcome[0]
-    assert outcome is not None
-    return outcome
-
-
-_SIMS: dict[str, CrowdSim] = {}
-
-
-def _job(args: tuple[dict[str, Any], str, int, int]) -> tuple[int, str]:
-    definition, planner, seed, k = args
-    key = json.dumps(definition, sort_keys=True, default=str) + planner
-    if key not in _SIMS:
-        scenario = resolve_scenario(definition)
-        choice = parse_planner(planner)  # "orca", or "orca_full:safety_margin=0.0"
-        _SIMS[key] = CrowdSim(scenario, robot_planner=make_planner(choice.name, **choice.params))
-    return seed, play(_SIMS[key], seed, k)
-
-
 def measure(
     scenario: Scenario,
     seeds: int,
     episodes: int,
-    workers: int = 1,
+    out: Path,
+    workers: int | None = None,
     planner: str = "orca",
     progress: bool = False,
 ) -> dict[int, Counter[str]]:
     """Outcome counts per seed of ``planner`` on ``seeds`` x ``episodes`` of ``scenario``.
 
-    ``planner`` is a name with optional parameters, as ``crowdbench run --planner`` takes it.
+    The episodes are played by the suite runner, as ``crowdbench run`` plays them (so these
+    are the leaderboard's rows), into ``out/results.jsonl``: a rerun resumes, and reads what
+    is already there. ``planner`` is a name with optional parameters, as ``--planner`` takes it.
     """
+    path = run_suite(
+        scenario, [planner], out, seeds=seeds, episodes=episodes, workers=workers, progress=progress
+    )
+    label = parse_planner(planner).label
     first = scenario.protocol.first_seed
-    definition = scenario.to_dict()
-    seed_range = range(first, first + seeds)
-    jobs = [(definition, planner, s, k) for s in seed_range for k in range(episodes)]
     counts: dict[int, Counter[str]] = {s: Counter() for s in range(first, first + seeds)}
-    bar = tqdm(total=len(jobs), desc=scenario.name, disable=not progress, leave=False)
-    if workers > 1:
-        with mp.get_context("fork").Pool(workers) as pool:
-            for seed, outcome in pool.imap_unordered(_job, jobs, chunksize=8):
-                counts[seed][outcome] += 1
-                bar.update()
-    else:
-        for job in jobs:
-            seed, outcome = _job(job)
-            counts[seed][outcome] += 1
-            bar.update()
-    bar.close()
+    for record in read_results(path):
+        if record["planner"] == label and record["seed"] in counts:
+            if record["episode"] < episodes:
+                counts[record["seed"]][record["outcome"]] += 1
     return counts
 
 
@@ -144,6 +112,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         default="swept",
         help="swept: crowdbench's rule (default); step_end: CrowdSim's, to measure the departure",
     )
+    parser.add_argument(
+        "--out", default="runs/fidelity", help="results folder (a rerun resumes; runs/fidelity)"
+    )
     parser.add_argument("--json", help="also write the table to this JSON file")
     args = parser.parse_args(argv)
     rows = []
@@ -163,7 +134,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.collision_check != scenario.world.collision_check:
             world = {**dataclasses.asdict(scenario.world), "collision_check": args.collision_check}
             scenario = scenario.replace(world=world)
-        ours = rates(measure(scenario, args.seeds, args.episodes, args.workers, progress=True))
+        out = Path(args.out) / f"{suite}_{start}_{args.collision_check}"
+        counts = measure(scenario, args.seeds, args.episodes, out, args.workers, progress=True)
+        ours = rates(counts)
         n = args.seeds * args.episodes
         d_s, ci_s = difference(ours["success"], n, ref["success"], CROWDSIM_EPISODES)
         d_c, ci_c = difference(ours["collision"], n, ref["collision"], CROWDSIM_EPISODES)

@@ -23,7 +23,7 @@ def _fidelity():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("suite", ["low_density", "high_density"])
-def test_orca_robot_matches_crowdsim_within_sampling_error(suite):
+def test_orca_robot_matches_crowdsim_within_sampling_error(suite, tmp_path):
     """200 episodes of seed 0 (random start): within 3 points plus 3.3 standard errors.
 
     3 points is the issue's tolerance at 10 x 500 episodes; 3.3 standard errors of the
@@ -33,7 +33,7 @@ def test_orca_robot_matches_crowdsim_within_sampling_error(suite):
     """
     fid = _fidelity()
     episodes = 200
-    ours = fid.rates(fid.measure(resolve_scenario(suite), 1, episodes))
+    ours = fid.rates(fid.measure(resolve_scenario(suite), 1, episodes, tmp_path, workers=1))
     ref = fid.CROWDSIM[(suite, "random")]
     for outcome in ("success", "collision"):
         p, q = ours[outcome] / 100, ref[outcome] / 100
