@@ -33,7 +33,10 @@ SLOW: dict[str, dict[str, str]] = {
         "test_animation_gif_has_a_frame_per_step": "animation encoding, ~8 s",
         "test_a_replay_that_differs_from_the_record_is_said": "replays, ~9 s",
     },
-    "test_reliability.py": {"test_killing_a_worker_mid_run_loses_nothing": "a kill"},
+    "test_reliability.py": {
+        "test_killing_a_worker_mid_run_loses_nothing": "a kill",
+        "test_workers_die_with_their_parent_and_free_the_results_lock": "kills a run, ~6 s each",
+    },
     "test_runner.py": {"test_killed_run_resumes_with_no_episode_lost_or_counted_twice": "a kill"},
     "test_fuzz_yaml.py": {"test_mutated_suites_run_or_fail_with_config_error": "fuzzing, ~20 s"},
     "test_intention_gru.py": {"test_onnx_matches_torch": "ONNX export, ~6 s"},
