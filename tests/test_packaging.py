@@ -140,6 +140,24 @@ def test_no_repository_file_shadows_an_import_name():
             assert f.stem not in {"crowdbench", "planners", "tests"}, f
 
 
+@pytest.mark.parametrize("target", ["test", "test-fast", "lint", "demo"])
+def test_no_make_target_but_test_deps_installs_system_packages(target):
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    # -B: print every recipe, the install included, as on a fresh clone; -n: run none
+    out = subprocess.run(
+        ["make", "-C", str(ROOT), "-n", "-B", target], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert "apt-get" not in out.stdout
+    if target.startswith("test"):
+        assert "-m pytest" in out.stdout
+    deps = subprocess.run(
+        ["make", "-C", str(ROOT), "-n", "-B", "test-deps"], capture_output=True, text=True
+    )
+    assert "apt-get" in deps.stdout
+
+
 def _venv_python(venv: Path) -> Path:
     return venv / "bin" / "python"
 
