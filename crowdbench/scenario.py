@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from crowdbench.config import ConfigError, build, param, to_dict
+from crowdbench.resources import shipped_suites  # the suites, found through importlib.resources
 
 ScenarioError = ConfigError
 MAX_AGENTS = 1000  # a suite with more agents than this is refused as a likely typo
@@ -1083,9 +1084,3 @@ def resolve_scenario(scenario: str | Path | Scenario | Mapping[str, Any]) -> Sce
                 f"{scenario}: no such file or shipped suite (shipped: {', '.join(shipped)})"
             )
     return load(path)
-
-
-def shipped_suites() -> dict[str, Path]:
-    """The suites shipped in ``scenarios/``, by file stem."""
-    root = Path(__file__).resolve().parent.parent / "scenarios"
-    return {p.stem: p for p in sorted(root.glob("*.yaml"))}
