@@ -47,21 +47,36 @@ class Lost:
     reason: str
 
 
+class CallTimeout(Exception):
+    """A watched call returned, but after the timeout."""
+
+
 @contextlib.contextmanager
 def watch() -> Iterator[None]:
     """Bracket a call into planner code: the parent kills this child if it outlasts the timeout.
 
-    Outside a pool child (a Ray task, a test) it does nothing.
+    The parent looks every :data:`POLL` seconds; a call that returns past the timeout between
+    two looks raises :class:`CallTimeout` here. Outside a pool child (a Ray task, a test) it
+    does nothing.
     """
     beats = _BEAT.get("beats")
     if beats is None:
         yield
         return
-    beats[_BEAT["slot"]] = time.monotonic()
+    began = time.monotonic()
+    beats[_BEAT["slot"]] = began
     try:
         yield
     finally:
         beats[_BEAT["slot"]] = 0.0
+    limit = _BEAT["timeout"]
+    if limit and time.monotonic() - began > limit:
+        raise CallTimeout(timeout_reason(limit))
+
+
+def timeout_reason(seconds: float) -> str:
+    """The reason recorded for a call past the timeout, by the child or the parent."""
+    return f"planner call took longer than {seconds:g} s"
 
 
 def describe(exc: BaseException, limit: int = 300) -> str:
@@ -90,6 +105,7 @@ def _child(
     conn: Connection,
     slot: int,
     beats: Any,
+    timeout: float | None,
     parent: int,
     close_fds: Sequence[int],
     setup: Callable[[Callable[[Any], None]], Callable[[Any], Any]],
@@ -101,7 +117,7 @@ def _child(
     for fd in close_fds:
         with contextlib.suppress(OSError):
             os.close(fd)
-    _BEAT.update(beats=beats, slot=slot)
+    _BEAT.update(beats=beats, slot=slot, timeout=timeout)
 
     def tell(info: Any) -> None:
         conn.send(("info", info))
@@ -163,7 +179,9 @@ def play_all(
         beats[slot] = 0.0
         here, there = ctx.Pipe()
         proc = ctx.Process(
-            target=_child, args=(there, slot, beats, parent, tuple(close_fds), setup), daemon=True
+            target=_child,
+            args=(there, slot, beats, timeout, parent, tuple(close_fds), setup),
+            daemon=True,
         )
         proc.start()
         there.close()
@@ -214,7 +232,7 @@ def play_all(
                     began = beats[w.slot]
                     if not (timeout and began and time.monotonic() - began > timeout):
                         continue
-                    lost = Lost(f"planner call took longer than {timeout:g} s")
+                    lost = Lost(timeout_reason(timeout))
                 job, w.job = w.job, None
                 stop(w)
                 if job is not None and lost is None:

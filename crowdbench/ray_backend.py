@@ -176,6 +176,7 @@ def _stream(
         mine = [j for j in jobs if j.planner == p]
         queue.extend(mine[i : i + size] for i in range(0, len(mine), size))
     deaths: dict[Job, int] = {}
+    known: dict[int, dict[str, Any]] = {}  # planner index -> identity its records gave
     live: dict[Any, tuple[list[Job], set[int]]] = {}  # stream -> (its chunk, indices done)
     try:
         while queue or live:
@@ -216,11 +217,17 @@ def _stream(
                             suspect,
                             code,
                             f"worker process died {MAX_WORKER_DEATHS} times playing this episode",
+                            known.get(suspect.planner),  # its training, as its other records
                         )
                     else:
                         queue.appendleft([suspect])  # alone, so that its fate is its own
                     continue
                 done.add(i)
+                head = records[0] if records else {}
+                known.setdefault(
+                    chunk[i].planner,
+                    {k: head.get(k) for k in ("planner_params", "training", "training_run")},
+                )
                 yield records
     finally:
         for gen in live:  # an interrupted run leaves no work behind on the cluster

@@ -1,4 +1,4 @@
-"""Suite runner: planners x seeds x episodes, in worker processes, appended to a results file.
+"""Suite runner: planners x seeds x episodes, in child processes, appended to a results file.
 
 Every planner meets exactly the same scenes: episode ``k`` of seed ``s`` depends on ``(s, k)``
 alone (SPEC section 2), so results do not depend on the number of workers or on the order in
@@ -7,7 +7,12 @@ line, written with a single ``write`` on a file opened for appending, then flush
 killed run leaves whole lines only (a torn last line from an older crash is reported and
 skipped), and a run started again with the same arguments skips what is already there.
 
-Results files are data: JSON only, never executed nor unpickled.
+Every episode is played in a child process (:mod:`crowdbench.pool`), with one worker as with
+many: whatever the planner's code does (raise, exit, crash, hang) ends that episode as
+``planner_error`` with its reason, never the run.
+
+Results files are data: JSON only, never executed nor unpickled, and a ``"pkg.mod:Class"``
+planner they name is imported only when the user names it too (``verify --allow-import``).
 """
 
 from __future__ import annotations
@@ -283,6 +288,8 @@ def _planner_call(fn: Callable[[], T], watch: Watch) -> T:
             return fn()
     except PlannerError:
         raise
+    except pool.CallTimeout as exc:
+        raise PlannerError(str(exc)) from None
     except BaseException as exc:  # noqa: BLE001 - sys.exit, KeyboardInterrupt from a plugin
         raise PlannerError(f"a planner raised {pool.describe(exc)}") from None
 
@@ -755,9 +762,14 @@ def load_manifest(folder: Path) -> dict[str, Any]:
     if not path.exists():
         return {}
     try:
-        return json.loads(path.read_text())
-    except ValueError:
+        known = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError):
         raise ResultsError(f"{path}: unreadable scenario manifest") from None
+    if not isinstance(known, dict) or not all(
+        isinstance(v, dict) and isinstance(v.get("definition"), dict) for v in known.values()
+    ):
+        raise ResultsError(f"{path}: not a scenario manifest (hash -> {{definition: ...}})")
+    return known
 
 
 def timed(fn: Any) -> tuple[Any, float]:

@@ -146,3 +146,14 @@ def test_a_sweep_past_the_cap_is_refused_before_its_list_is_built(tmp_path, monk
     monkeypatch.setattr(runner, "MAX_SETTINGS", 2)
     with pytest.raises(ConfigError, match="has 3 settings, more than 2"):
         runner.suite_planners(suite)
+
+
+@pytest.mark.parametrize(
+    "manifest", ["[1, 2]", '{"abc": []}', '{"abc": {"code": {}}}', "{not json"]
+)
+def test_a_hand_edited_scenario_manifest_is_one_line(tmp_path, capsys, manifest):
+    run_suite(SUITE, ["linear"], tmp_path / "r", seeds=1, episodes=1, workers=1, progress=False)
+    (tmp_path / "r" / "scenarios.json").write_text(manifest)
+    for argv in (["leaderboard", str(tmp_path / "r"), "--out", str(tmp_path / "lb")],
+                 ["verify", str(tmp_path / "r")]):  # fmt: skip
+        _one_line_exit_2(capsys, argv, "scenarios.json")

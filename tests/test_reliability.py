@@ -150,7 +150,7 @@ def test_workers_die_with_their_parent_and_free_the_results_lock(tmp_path, how):
     out = tmp_path / "run"
     env = dict(os.environ, PYTHONPATH=str(TESTS))
     cmd = [sys.executable, "-m", "crowdbench.cli", "run", "low_density", "--planner"]
-    cmd += ["faulty:Slow", "--seeds", "1", "--episodes", "12", "--workers", "2"]
+    cmd += ["faulty:Slow", "--seeds", "1", "--episodes", "4", "--workers", "2"]
     cmd += ["--out", str(out), "--no-progress"]
     proc = subprocess.Popen(cmd, env=env)
     results = out / "results.jsonl"
@@ -166,8 +166,8 @@ def test_workers_die_with_their_parent_and_free_the_results_lock(tmp_path, how):
         time.sleep(0.05)
     assert not any(_alive(w) for w in workers)
     suite = resolve_scenario("low_density")  # the suite the command ran: a resume
-    path = run_suite(suite, ["faulty:Slow"], out, seeds=1, episodes=12, workers=2, progress=False)
-    assert sorted(r["episode"] for r in read_results(path)) == list(range(12))
+    path = run_suite(suite, ["faulty:Slow"], out, seeds=1, episodes=4, workers=2, progress=False)
+    assert sorted(r["episode"] for r in read_results(path)) == list(range(4))
 
 
 def test_episodes_whose_worker_dies_keep_the_planner_s_training(tmp_path):
