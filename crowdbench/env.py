@@ -9,7 +9,7 @@ a list of names exposes just those. Agents are ``robot_0..`` then ``human_0..``.
   for a robot with ``kinematics: unicycle``, ``(v, omega)``: forward speed (m/s, >= 0) and turn
   rate (rad/s, at most ``max_turn_rate``). A planner driving a unicycle robot still answers
   with a velocity: the robot turns toward it as fast as it may and moves along its heading.
-* Reward: robots get SPEC section 5's reward (``scenario.reward``); humans get 0.
+* Reward: robots get docs/definitions.md §5's reward (``scenario.reward``); humans get 0.
 * A robot terminates on reaching its goal or on collision and leaves the world; everyone is
   truncated at the time limit; when every robot is done, the humans are truncated too.
 * ``infos[robot]`` carries what the metrics need: ``d_human`` (smallest surface distance to a

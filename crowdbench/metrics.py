@@ -1,12 +1,12 @@
-"""Per-episode records and the ``M_*`` metrics of SPEC.md section 3.
+"""Per-episode records and the ``M_*`` metrics of docs/definitions.md §3.
 
 Pure functions: :class:`EpisodeRecord` objects in, plain floats out, no simulator involved,
 so every number can be checked against a hand computation.
 
-Conventions fixed here (SPEC section 3 leaves them open):
+Conventions fixed here (docs/definitions.md §3 leaves them open):
 
 * ``distances`` holds one value per control step: the smallest robot-human surface distance
-  *during* that step (m), the same ``d_t`` as the reward of SPEC section 5. An episode of
+  *during* that step (m), the same ``d_t`` as the reward of docs/definitions.md §5. An episode of
   ``T`` steps has ``T + 1`` positions and ``T`` distances. ``+inf`` marks a step with no
   human sensed (none within the 5 m sensing range, or none in the scene).
 * ``M_dr`` counts a step as discomfort when ``0 <= d < discomfort_distance``: a collision
@@ -39,7 +39,7 @@ OUTCOMES: tuple[str, ...] = get_args(Outcome)
 MERGE_DISTANCE = 1e-3
 """Consecutive positions closer than this (m) are merged before curvature is computed.
 
-A robot that stands still has no defined curvature (SPEC section 3, **(choice)**); merging
+A robot that stands still has no defined curvature (docs/definitions.md §3, **(choice)**); merging
 makes a stop invisible to the metric while the turn it makes when it moves on still counts.
 The same distance decides when a path has come back to the point two steps earlier (a
 U-turn onto itself), see :func:`curvature`.
@@ -48,7 +48,7 @@ U-turn onto itself), see :func:`curvature`.
 
 @dataclasses.dataclass(frozen=True)
 class MetricParams:
-    """Parameters of the metrics (SPEC section 3)."""
+    """Parameters of the metrics (docs/definitions.md §3)."""
 
     discomfort_distance: float = param(
         0.5, doc="surface distance below which a step counts as discomfort", unit="m", gt=0.0
@@ -62,9 +62,9 @@ class MetricParams:
 
 
 TAU_K: float = MetricParams().tau_k
-"""Default discontinuity threshold ``tau_k = ln 2`` (1/m), SPEC section 3."""
+"""Default discontinuity threshold ``tau_k = ln 2`` (1/m), docs/definitions.md §3."""
 DISCOMFORT_DISTANCE: float = MetricParams().discomfort_distance
-"""Default discomfort distance, 0.5 m of surface distance, SPEC section 3."""
+"""Default discomfort distance, 0.5 m of surface distance, docs/definitions.md §3."""
 
 _RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")
 
@@ -234,7 +234,7 @@ def curvature(
     """Discrete curvature of a path, one value per triple of consecutive points (1/m).
 
     The points are merged first (:func:`merge_close_points`), then for each triple
-    ``k_i = 2 |cross| / (d_{i,i+1} d_{i+1,i+2} d_{i,i+2})`` (SPEC section 3), the inverse
+    ``k_i = 2 |cross| / (d_{i,i+1} d_{i+1,i+2} d_{i,i+2})`` (docs/definitions.md §3), the inverse
     radius of the circumscribed circle; collinear points give 0, including a collinear
     reversal that stops short of or passes the earlier point (the circle has infinite radius).
 
@@ -290,7 +290,9 @@ def curvature_discontinuity_ratio(
     tau_k: float = TAU_K,
     merge_distance: float = MERGE_DISTANCE,
 ) -> float:
-    """Fraction of four-point windows whose curvature change is ``>= tau_k`` (SPEC section 3).
+    """Fraction of four-point windows whose curvature change is ``>= tau_k``.
+
+    docs/definitions.md §3.
 
     Curvature is unsigned, so a regular zig-zag (the same turn alternately left and right)
     has a constant ``k`` and a ratio of 0; what the ratio sees is a change of sharpness.
@@ -316,7 +318,7 @@ def compute_metrics(
     discomfort_distance: float = DISCOMFORT_DISTANCE,
     tau_k: float = TAU_K,
 ) -> dict[str, float]:
-    """One seed's ``M_*`` metrics from its episodes (SPEC section 3).
+    """One seed's ``M_*`` metrics from its episodes (docs/definitions.md §3).
 
     Args:
         records: the seed's ``E`` episodes, ``E >= 1``.

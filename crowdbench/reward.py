@@ -1,4 +1,4 @@
-"""The learning robot's reward (SPEC section 5), vectorised over robots.
+"""The learning robot's reward (docs/definitions.md §5), vectorised over robots.
 
 The PettingZoo env and the training VecEnv both call :func:`reward_terms`, so the two can
 never disagree about what a step is worth.
@@ -15,8 +15,9 @@ from crowdbench.scenario import RewardSpec
 def curvature_change(last4: np.ndarray) -> np.ndarray:
     """``|k_{i+1} - k_i|`` of the last four positions ``(R, 4, 2)`` of each robot (1/m).
 
-    ``k`` is the inverse radius of the circle through three consecutive points (SPEC section
-    3); three points with a repeated one have no defined curvature and count as 0.
+    ``k`` is the inverse radius of the circle through three consecutive points
+    (docs/definitions.md §3); three points with a repeated one have no defined curvature and
+    count as 0.
     """
     return np.abs(_curvature(last4[:, 1:]) - _curvature(last4[:, :3]))
 
@@ -105,7 +106,9 @@ def _base_terms(
     slope,
     c_progress,
 ):  # pragma: no cover - compiled
-    """The event, discomfort and progress terms of each robot, and the total (SPEC 5).
+    """The event, discomfort and progress terms of each robot, and the total.
+
+    docs/definitions.md §5.
 
     Arrays of any one shape, C-contiguous; the results have that shape.
     """

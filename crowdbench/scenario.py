@@ -119,8 +119,8 @@ class RobotSpec:
     )
     kinematics: Literal["holonomic", "unicycle"] = param(
         "holonomic",
-        doc="holonomic: any velocity at once (SPEC default); unicycle: moves along its "
-        "heading, which turns at most max_turn_rate",
+        doc="holonomic: any velocity at once (the default, docs/definitions.md §1); unicycle: "
+        "moves along its heading, which turns at most max_turn_rate",
     )
     max_turn_rate: float = param(
         math.pi, unit="rad/s", gt=0.0, le=100.0, doc="unicycle: largest turn rate"
@@ -134,7 +134,7 @@ class RobotSpec:
 
 @dataclasses.dataclass(frozen=True)
 class HumanGroup:
-    """A group of humans sharing a planner and a body (SPEC section 2)."""
+    """A group of humans sharing a planner and a body (docs/definitions.md §2)."""
 
     count: int = param(5, ge=0, le=MAX_AGENTS, doc="number of humans")
     radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
@@ -167,7 +167,7 @@ class HumanGroup:
 
 @dataclasses.dataclass(frozen=True)
 class FlowSpec:
-    """Continuous flow of the crowd (SPEC section 2, CrowdNav++'s setting)."""
+    """Continuous flow of the crowd (docs/definitions.md §2, CrowdNav++'s setting)."""
 
     enabled: bool = param(True, doc="humans get new goals instead of stopping")
     switch_period: float = param(5.0, unit="s", gt=0.0, doc="how often goals may switch")
@@ -182,7 +182,7 @@ class FlowSpec:
 
 @dataclasses.dataclass(frozen=True)
 class WorldSpec:
-    """Stepping of the pymunk world (SPEC section 1)."""
+    """Stepping of the pymunk world (docs/definitions.md §1)."""
 
     dt: float = param(0.25, unit="s", gt=0.0, le=5.0, doc="control step")
     substeps: int = param(
@@ -202,7 +202,7 @@ class WorldSpec:
 
 @dataclasses.dataclass(frozen=True)
 class RewardSpec:
-    """The learning robot's reward (SPEC section 5)."""
+    """The learning robot's reward (docs/definitions.md §5)."""
 
     collision: float = param(-0.25, doc="reward on collision")
     goal: float = param(1.0, doc="reward on reaching the goal")
@@ -224,14 +224,14 @@ class RewardSpec:
 
 @dataclasses.dataclass(frozen=True)
 class ScoringSpec:
-    """Suite parameters of the scorer (SPEC section 4)."""
+    """Suite parameters of the scorer (docs/definitions.md §4)."""
 
     tau_S: float = param(0.05, gt=0.0, le=1.0, doc="collision-rate scale of F_saf (fraction)")
 
 
 @dataclasses.dataclass(frozen=True)
 class ProtocolSpec:
-    """How many seeds and episodes a full run of the suite takes (SPEC section 2)."""
+    """How many seeds and episodes a full run of the suite takes (docs/definitions.md §2)."""
 
     seeds: int = param(10, ge=1, le=100_000, doc="number of seeds S")
     episodes: int = param(500, ge=1, le=10_000_000, doc="episodes per seed E")
@@ -809,7 +809,9 @@ class Scenario:
     obstacles: tuple[tuple[float, float, float, float], ...] = param(
         (), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="extra wall segments [x1, y1, x2, y2]"
     )
-    robot_visible: bool = param(False, doc="humans perceive robots (SPEC: invisible by default)")
+    robot_visible: bool = param(
+        False, doc="humans perceive robots (docs/definitions.md §1: invisible by default)"
+    )
     world: WorldSpec = param(factory=WorldSpec, doc="stepping of the world")
     flow: FlowSpec = param(factory=FlowSpec, doc="continuous flow of the crowd")
     reward: RewardSpec = param(factory=RewardSpec, doc="the learning robot's reward")

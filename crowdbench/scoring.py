@@ -1,4 +1,4 @@
-"""The ``F_*`` scores and the composite ``F`` of SPEC.md section 4; aggregation and ranking.
+"""The ``F_*`` scores and the composite ``F`` of docs/definitions.md §4; aggregation and ranking.
 
 Pure functions: one seed's metrics (from :func:`crowdbench.metrics.compute_metrics`) in,
 scores in [0, 1] out, higher is better.
@@ -35,7 +35,7 @@ WEIGHT_SUM_TOLERANCE = 1e-9
 
 @dataclasses.dataclass(frozen=True)
 class Weights:
-    """Weights of the composite ``F`` (SPEC section 4): non-negative, summing to 1."""
+    """Weights of the composite ``F`` (docs/definitions.md §4): non-negative, summing to 1."""
 
     saf: float = param(0.40, doc="weight of F_saf (safety)", ge=0.0, le=1.0)
     suc: float = param(0.25, doc="weight of F_suc (success)", ge=0.0, le=1.0)
@@ -57,7 +57,7 @@ DEFAULT_WEIGHTS = Weights()
 
 @dataclasses.dataclass(frozen=True)
 class ScoreParams:
-    """Parameters of the scores (SPEC section 4)."""
+    """Parameters of the scores (docs/definitions.md §4)."""
 
     tau_S: float = param(
         doc="collision rate at which F_saf = 0.5; 0.05 low density, 0.1 high density",
@@ -92,7 +92,7 @@ def score(
     tau_md: float = _SCORE_DEFAULTS["tau_md"],
     weights: Weights = DEFAULT_WEIGHTS,
 ) -> dict[str, float]:
-    """Scores of one seed from its metrics (SPEC section 4); see the module doc for ``nan``.
+    """Scores of one seed from its metrics (docs/definitions.md §4); see the module doc for ``nan``.
 
     Args:
         metrics: ``M_sr``, ``M_cr``, ``M_dr``, ``M_md`` (m), ``M_cdr``, ``M_at`` (s), rates as

@@ -1,4 +1,6 @@
-"""One crowd scene as arrays: the dynamics, sensing, rewards and episode rules of SPEC 1-2, 5.
+"""One crowd scene as arrays: dynamics, sensing, rewards and episode rules.
+
+They are those of docs/definitions.md §1-2 and §5.
 
 :class:`CrowdSim` is shared by the PettingZoo env (which maps agent names onto its indices),
 the suite runner and the training VecEnv (which steps many of them with one planner call per
@@ -217,7 +219,10 @@ class CrowdSim:
         return groups
 
     def reset(self, seed: int, k: int, reset_planners: bool = True) -> None:
-        """Start episode ``k`` of ``seed`` (SPEC 2: a pure function of ``(seed, k)``)."""
+        """Start episode ``k`` of ``seed``, a pure function of ``(seed, k)``.
+
+        docs/definitions.md §2.
+        """
         ep = self.scenario.episode(seed, k)
         self.episode = ep
         self.world.reset(ep.positions, ep.radii, ep.segments)

@@ -17,7 +17,7 @@ solver then changes that velocity where discs touch each other or a wall. So:
   contact solver corrects it, and the next position update respects every contact. A body
   that touched nothing in the last substep (its velocity is the one it was told) has its
   new desired velocity written directly before the first substep too: it is reached at once,
-  as SPEC section 1 says. A contact that starts within that first substep is resolved one
+  as docs/definitions.md §1 says. A contact that starts within that first substep is resolved one
   substep late (an overlap of at most the relative speed times ``dt / substeps``);
 * a body moves at most ``v * dt / substeps`` between two solver passes (5 cm at 1 m/s with
   the defaults), far less than the disc radius plus half the wall thickness, so the contact

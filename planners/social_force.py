@@ -122,7 +122,7 @@ class SocialForceParams:
     sensing_range: float = param(
         5.0,
         doc="centre distance within which neighbours and walls are sensed; the robot's 5 m "
-        "of SPEC section 1, where the agent force is below 2e-4 m/s^2 (choice)",
+        "of docs/definitions.md §1, where the agent force is below 2e-4 m/s^2 (choice)",
         unit="m",
         gt=0,
     )

@@ -1,4 +1,4 @@
-"""Metrics of SPEC section 3 against values computed by hand."""
+"""Metrics of docs/definitions.md §3 against values computed by hand."""
 
 import dataclasses
 import json
@@ -173,7 +173,7 @@ def test_u_turn_onto_itself():
 
 
 def test_collinear_reversal_short_of_start_has_zero_curvature():
-    # (0,0) -> (2,0) -> (1,0): cross = 0 and d02 = 1 > 0, so k = 0 (SPEC's formula)
+    # (0,0) -> (2,0) -> (1,0): cross = 0 and d02 = 1 > 0, so k = 0 (docs/definitions.md's formula)
     np.testing.assert_array_equal(curvature([(0, 0), (2, 0), (1, 0)]), [0.0])
 
 

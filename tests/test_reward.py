@@ -1,4 +1,4 @@
-"""reward_terms: the SPEC 5 formulas as numpy writes them, for one world or a batch."""
+"""reward_terms: the formulas of docs/definitions.md §5 as numpy writes them, world or batch."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from crowdbench.scenario import RewardSpec
 
 
 def numpy_terms(spec, d_min, collided, reached, dist_prev, dist_now, last4):
-    """SPEC section 5 in vectorised numpy (the formulas of reward.py's comments)."""
+    """docs/definitions.md §5 in vectorised numpy (the formulas of reward.py's comments)."""
     event = np.where(collided, spec.collision, np.where(reached, spec.goal, 0.0))
     uncomfortable = (~collided) & (~reached) & (d_min >= 0) & (d_min < spec.discomfort_distance)
     discomfort = np.where(

@@ -1,4 +1,4 @@
-"""Suite YAML validation and episode generation (SPEC section 2)."""
+"""Suite YAML validation and episode generation (docs/definitions.md §2)."""
 
 from __future__ import annotations
 

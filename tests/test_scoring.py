@@ -1,4 +1,4 @@
-"""Scores of SPEC section 4 against values computed by hand."""
+"""Scores of docs/definitions.md §4 against values computed by hand."""
 
 import dataclasses
 import math

@@ -12,8 +12,8 @@ from crowdbench.observation import observe
 from crowdbench.registry import resolve
 from planners.social_force import SocialForce
 
-R = 0.3  # m: every disc of SPEC section 1
-DT = 0.25  # s: the control step of SPEC section 1
+R = 0.3  # m: every disc of docs/definitions.md §1
+DT = 0.25  # s: the control step of docs/definitions.md §1
 V0, SIGMA, DT_S = 2.1, 0.3, 2.0  # agent potential: m^2/s^2, m, s
 U0, R_WALL = 10.0, 0.2  # wall potential: m^2/s^2, m
 TAU = 0.5  # s
@@ -242,7 +242,8 @@ def test_head_on_pair_passes_without_contact_and_reaches_goals(side_bias):
             lateral.append(pos[0, 1])
     final = pos + vel * DT
     assert min(gaps) > 0.0  # the discs never touch, over every step
-    assert np.all(np.linalg.norm(final - goal, axis=1) < R)  # SPEC 2: centre within a radius
+    # docs/definitions.md §2: centre within a radius
+    assert np.all(np.linalg.norm(final - goal, axis=1) < R)
     assert lateral and max(lateral) < 0.0  # a, walking +x, passed on its right (-y)
 
 

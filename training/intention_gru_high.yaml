@@ -1,4 +1,4 @@
-# IntentionGRU: SPEC 5's base reward,
+# IntentionGRU: docs/definitions.md §5's base reward,
 # trained on the high-density suite.
 # Launch: crowdbench train training/intention_gru_high.yaml --out runs/train/intention_gru_high
 # (resumable: the same command continues a stopped run). Then copy
@@ -15,14 +15,14 @@ reward: {}
 init_from: runs/train/intention_gru_low/checkpoints/last.pt
 seed: 0                    # torch: initial weights and action samples
 env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9
-num_envs: 16               # SPEC 6. Measured (bench/train.py): 64 envs x 2 mini-batches is
+num_envs: 16               # docs/definitions.md §6. Measured (bench/train.py): 64 envs x 2 mini-batches is
                            # 1.4-1.9x faster per step but makes 4x fewer updates per step;
                            # 64 x 8 (the same updates per step) is only 2-8 % faster
 total_steps: 10000000      # CrowdNav++: 1e7 suffices for a holonomic robot (published: 2e7)
 torch_threads: 1           # 2 threads collapse when another process holds a core
 checkpoint_minutes: 5
 print_every: 50
-ppo:                       # SPEC section 6 (CrowdNav++'s published values)
+ppo:                       # docs/definitions.md §6 (CrowdNav++'s published values)
   learning_rate: 4.0e-5
   optimizer: rmsprop
   rmsprop_alpha: 0.99

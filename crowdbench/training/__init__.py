@@ -1,4 +1,4 @@
-"""Training the learned baselines (SPEC sections 5-6) with rsl-rl PPO.
+"""Training the learned baselines (docs/definitions.md §5-6) with rsl-rl PPO.
 
 * :mod:`crowdbench.training.vec_env`: :class:`CrowdVecEnv`, B crowd worlds as an rsl-rl
   ``VecEnv`` (the crowd of every world driven by one batched planner call per group);

@@ -11,7 +11,8 @@
   see each parameter once, and rsl-rl's consecutive ``actor(obs)``, ``critic(obs)`` calls on the
   same batch run the trunk once (a one-shot memo keyed by the batch object).
 * :class:`CrowdPPO` is rsl-rl's PPO with the optimizer's own settings (rsl-rl passes only
-  ``lr``; SPEC 6 asks RMSProp with ``alpha`` 0.99, ``eps`` 1e-5) and the construction above.
+  ``lr``; docs/definitions.md §6 asks RMSProp with ``alpha`` 0.99, ``eps`` 1e-5) and the
+  construction above.
 * :class:`CrowdRunner` is rsl-rl's ``OnPolicyRunner`` loop with per-iteration callbacks,
   atomic checkpoints that carry the env's episode counters, and a ``weights_only`` loader.
 

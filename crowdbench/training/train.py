@@ -1,7 +1,7 @@
 """``train(config, out)``: PPO training of an IntentionGRU policy from a YAML config.
 
 A config (``training/*.yaml``) names the scenario, the model size, reward overrides, the PPO
-hyperparameters (SPEC section 6's by default) and the budget; every key is declared in
+hyperparameters (docs/definitions.md §6's by default) and the budget; every key is declared in
 :class:`TrainConfig` / :class:`PPOConfig`, and an unknown key is an error naming the file.
 
 A run folder ``OUT`` holds:
@@ -61,7 +61,7 @@ FINAL_WINDOW = 1000  # episodes over which the final training rates are reported
 
 @dataclasses.dataclass(frozen=True)
 class PPOConfig:
-    """PPO hyperparameters; the defaults are CrowdNav++'s published ones (SPEC section 6)."""
+    """PPO hyperparameters: CrowdNav++'s published ones by default (docs/definitions.md §6)."""
 
     learning_rate: float = param(4e-5, gt=0.0, doc="optimizer learning rate")
     optimizer: Literal["rmsprop", "adam", "adamw", "sgd"] = param(

@@ -10,9 +10,10 @@ observations of every world in one call. The crowd's planners are reset for ``B 
 once, and ``reset_agents`` forgets the rows of a world whose episode restarts.
 
 Episodes: world ``b`` of an env with seed ``s`` plays episodes ``k = b, b + B, b + 2B, ...`` of
-seed ``s`` (SPEC 2: each a pure function of ``(s, k)``), so a run is reproducible and no two
-worlds play the same scene. Finished worlds restart inside :meth:`CrowdVecEnv.step`; the
-observation returned for them is the first one of their next episode.
+seed ``s`` (docs/definitions.md §2: each a pure function of ``(s, k)``), so a run is
+reproducible and no two worlds play the same scene. Finished worlds restart inside
+:meth:`CrowdVecEnv.step`; the observation returned for them is the first one of their next
+episode.
 
 Observations (a ``TensorDict`` of batch size ``[B]``, groups named by
 :data:`planners.intention_gru.model.INPUT_KEYS`): ``robot`` ``(B, 9)`` (see

@@ -1,7 +1,7 @@
 """The ``intention_gru`` and ``intention_gru_traj`` planners: trained IntentionGRU policies.
 
 Both are :class:`IntentionGRU` (the network of :mod:`planners.intention_gru.model`) loaded with
-different checkpoints: IntentionGRU was trained with SPEC section 5's base reward,
+different checkpoints: IntentionGRU was trained with docs/definitions.md §5's base reward,
 IntentionGRU_Traj with the curvature term added (``w_smooth`` 0.2). Each comes trained on the
 low- and on the high-density suite; ``density`` picks which (default: high). The shipped
 checkpoints are ``planners/checkpoints/<name>_<density>.pt``, state dicts loaded with
@@ -52,7 +52,7 @@ class IntentionGRUParams:
 
 
 class IntentionGRU(Planner):
-    """CrowdNav++'s attention-graph GRU policy, trained with PPO (SPEC section 6)."""
+    """CrowdNav++'s attention-graph GRU policy, trained with PPO (docs/definitions.md §6)."""
 
     Params = IntentionGRUParams
     checkpoint_stem: ClassVar[str] = "intention_gru"

@@ -1,4 +1,6 @@
-"""The IntentionGRU network: CrowdNav++'s attention-based interaction graph (SPEC section 6).
+"""The IntentionGRU network: CrowdNav++'s attention-based interaction graph.
+
+The learned baseline of docs/definitions.md §6.
 
 Liu, Chang, Huang, Sun & Driggs-Campbell, "Intention aware robot crowd navigation with
 attention-based interaction graph", ICRA 2023 (code: ``CrowdNav_Prediction_AttnGraph``,
@@ -238,7 +240,7 @@ class IntentionGRUNet(nn.Module):
         """
         cfg = self.cfg
         m = robot.shape[0]
-        # constant-velocity intention: p + v * i * pred_dt, i = 0..pred_steps (SPEC 6)
+        # constant-velocity intention, docs/definitions.md §6: p + v i pred_dt, i = 0..pred_steps
         horizon: torch.Tensor = self.horizon  # type: ignore[assignment]
         edges = (
             neighbor_position[:, :, None, :]
