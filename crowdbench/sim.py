@@ -433,9 +433,7 @@ def planned_many(sims: Sequence[CrowdSim]) -> np.ndarray:
     for g in ref.groups:
         if g.planner is None:
             continue
-        obs = _observe_rows(
-            sims, state, g.rows, g.sensing_range, g.max_neighbors, g.max_obstacles
-        )
+        obs = _observe_rows(sims, state, g.rows, g.sensing_range, g.max_neighbors, g.max_obstacles)
         out = call_planner(g.planner, obs, g.key)
         desired[:, g.rows] = out.reshape(len(sims), len(g.rows), 2)
     return desired
@@ -712,9 +710,7 @@ def _check_batch(sims: Sequence[CrowdSim]) -> CrowdSim:
     return ref
 
 
-def _sensing(
-    wants: Sensing, asked: tuple, robot: bool, others: int
-) -> tuple[float, int, int]:
+def _sensing(wants: Sensing, asked: tuple, robot: bool, others: int) -> tuple[float, int, int]:
     """Range, K and M of one agent from what the scenario asks and its planner wants.
 
     A robot always senses within its own range (docs/definitions.md section 1: 5 m), taking

@@ -629,7 +629,15 @@ def _swept_batch(
         if n_seg[b] < 0 or n_seg[b] > segs.shape[1]:
             raise ValueError("n_segments must lie between 0 and the number of segment rows")
         _swept_world(
-            traj[b], radii[b], robots, is_robot, active[b], segs[b], n_seg[b], half, goals[b],
+            traj[b],
+            radii[b],
+            robots,
+            is_robot,
+            active[b],
+            segs[b],
+            n_seg[b],
+            half,
+            goals[b],
             out[:, b],
         )
     return out
@@ -676,8 +684,14 @@ def _swept_world(
         for k in range(n_seg):
             for s in range(n_sub):
                 d = _segment_segment(
-                    traj[s, i, 0], traj[s, i, 1], traj[s + 1, i, 0], traj[s + 1, i, 1],
-                    segs[k, 0], segs[k, 1], segs[k, 2], segs[k, 3],
+                    traj[s, i, 0],
+                    traj[s, i, 1],
+                    traj[s + 1, i, 0],
+                    traj[s + 1, i, 1],
+                    segs[k, 0],
+                    segs[k, 1],
+                    segs[k, 2],
+                    segs[k, 3],
                 )
                 d_wall[r] = min(d_wall[r], d - radii[i] - half)
         gx = goals[i, 0]

@@ -50,9 +50,7 @@ def smoothed(rows: list[dict[str, Any]], key: str, window: int = SMOOTH_EPISODES
     return out
 
 
-def plot_training(
-    logdir: str | Path, out_png: str | Path, mark_steps: int | None = None
-) -> Path:
+def plot_training(logdir: str | Path, out_png: str | Path, mark_steps: int | None = None) -> Path:
     """Plot mean return, success rate and collision rate against environment steps.
 
     Args:

@@ -71,5 +71,3 @@ def export_onnx(checkpoint: str | Path, out_path: str | Path) -> Path:
     assert program is not None
     program.save(str(out_path))
     return out_path
-
-

@@ -383,9 +383,7 @@ def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
         shown = state.resolve().relative_to(out.resolve())
     except ValueError:
         shown = state
-    return export_run(
-        runner, env, cfg, out, rates_before(rows), exported_from=str(shown)
-    )
+    return export_run(runner, env, cfg, out, rates_before(rows), exported_from=str(shown))
 
 
 def load_state(cfg: TrainConfig, state: str | Path) -> tuple[CrowdRunner, CrowdVecEnv]:
