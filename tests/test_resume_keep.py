@@ -1,0 +1,60 @@
+"""training/resume.py: a run's resume state kept small in git and put back whole."""
+
+from __future__ import annotations
+
+import gzip
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+_SCRIPT = Path(__file__).resolve().parents[1] / "training" / "resume.py"
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("resume_state", _SCRIPT)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _run(tmp_path: Path, iterations: int) -> Path:
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "last.pt").write_bytes(b"state")
+    (run / "config.yaml").write_text("name: probe_x\ntotal_steps: 100\n")
+    rows = [json.dumps({"iteration": i, "env_steps": 480 * (i + 1)}) for i in range(iterations)]
+    (run / "progress.jsonl").write_text("\n".join(rows) + "\n{torn")
+    return run
+
+
+def test_thin_keeps_every_kth_row_and_the_last():
+    rs = _module()
+    lines = [json.dumps({"iteration": i}) for i in range(10)]
+    assert rs.thin(lines, 20) == lines  # short logs are kept whole
+    kept = [json.loads(x)["iteration"] for x in rs.thin(lines, 4)]
+    assert kept == [0, 4, 8, 9]  # every ceil(10 / 3) = 4th row, then the last: 4 rows
+    assert len(rs.thin(lines + ["{torn"], 100)) == 10
+
+
+def test_keep_then_restore_round_trip(tmp_path):
+    rs = _module()
+    run = _run(tmp_path, 5000)
+    root = tmp_path / "resume"
+    dest = rs.keep(run, rows=100, root=root)
+    assert dest == root / "probe_x"
+    assert (dest / "last.pt").read_bytes() == b"state"
+    with gzip.open(dest / "progress.jsonl.gz", "rt") as f:
+        rows = [json.loads(line) for line in f]
+    assert len(rows) <= 100 and rows[-1]["iteration"] == 4999 and rows[0]["iteration"] == 0
+    fresh = tmp_path / "fresh"
+    rs.restore("probe_x", fresh, root=root)
+    assert (fresh / "checkpoints" / "last.pt").read_bytes() == b"state"
+    assert (fresh / "config.yaml").read_text().startswith("name: probe_x")
+    assert len((fresh / "progress.jsonl").read_text().splitlines()) == len(rows)
+    with pytest.raises(SystemExit, match="exists"):
+        rs.restore("probe_x", fresh, root=root)  # never overwrite a state
+    with pytest.raises(SystemExit, match="no kept state"):
+        rs.restore("absent", tmp_path / "other", root=root)
