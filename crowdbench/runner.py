@@ -39,6 +39,7 @@ from crowdbench import pool, registry
 from crowdbench.config import ConfigError, build, check_field
 from crowdbench.planner import Planner
 from crowdbench.registry import make_planner, resolve
+from crowdbench.scenario import MAX_SWEEP_SETTINGS as MAX_SETTINGS
 from crowdbench.scenario import PlannerRef, ProtocolSpec, Scenario, from_dict
 from crowdbench.sim import CrowdSim, PlannerError
 
@@ -695,7 +696,6 @@ def _write_manifest(
 
 MAX_EPISODE_STEPS = 1_000_000  # control steps of one episode: time_limit / dt
 MAX_PLANNER_TIMEOUT = 86_400.0  # s
-MAX_SETTINGS = 10_000  # planner settings a suite's sweeps may expand to
 MAX_WORKERS = 256  # worker processes of a local run
 
 

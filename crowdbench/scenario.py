@@ -31,6 +31,7 @@ ScenarioError = ConfigError
 MAX_AGENTS = 1000  # a suite with more agents than this is refused as a likely typo
 MAX_COORD = 1000.0  # m: coordinates beyond this are refused (float32 observations stay exact)
 ZONE_MARGIN = 0.5  # m: start zones keep a 0.3 m human clear of walls and ends, with a gap
+MAX_SWEEP_SETTINGS = 10_000  # planner settings a suite's sweeps may expand to
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,7 +61,11 @@ class PlannerSweep:
     sweep: dict[str, tuple[Any, ...]] = param(factory=dict, doc="parameter -> values to try")
 
     def settings(self) -> list[dict[str, Any]]:
-        """Every parameter combination, in grid order."""
+        """Every parameter combination, in grid order (at most :data:`MAX_SWEEP_SETTINGS`)."""
+        n = math.prod(len(values) for values in self.sweep.values())
+        if n > MAX_SWEEP_SETTINGS:
+            # refused before the grid is built: a 10^6-setting grid would take minutes
+            raise ValueError(f"sweep: {n} settings, more than {MAX_SWEEP_SETTINGS}")
         combos: list[dict[str, Any]] = [dict(self.params)]
         for key, values in self.sweep.items():
             if not values:
@@ -170,7 +175,7 @@ class FlowSpec:
     """Continuous flow of the crowd (docs/definitions.md §2, CrowdNav++'s setting)."""
 
     enabled: bool = param(True, doc="humans get new goals instead of stopping")
-    switch_period: float = param(5.0, unit="s", gt=0.0, doc="how often goals may switch")
+    switch_period: float = param(5.0, unit="s", gt=0.0, le=3600.0, doc="how often goals may switch")
     switch_prob: float = param(0.5, ge=0.0, le=1.0, doc="chance each human switches then")
     on_arrival: Literal["new_goal", "respawn"] = param(
         "new_goal",
@@ -184,7 +189,7 @@ class FlowSpec:
 class WorldSpec:
     """Stepping of the pymunk world (docs/definitions.md §1)."""
 
-    dt: float = param(0.25, unit="s", gt=0.0, le=5.0, doc="control step")
+    dt: float = param(0.25, unit="s", ge=1e-3, le=5.0, doc="control step")
     substeps: int = param(
         5, ge=1, le=100, doc="physics substeps per control step (wall tunnelling, swept contact)"
     )

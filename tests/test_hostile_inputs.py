@@ -126,8 +126,11 @@ def test_a_yaml_alias_bomb_in_a_typed_field_is_reported_at_once(tmp_path, capsys
     "changes, fragment",
     [
         ({"layout": {"type": [1, 2]}}, "layout.type: expected one of"),
-        ({"world": {"dt": 1e-300}}, "steps an episode"),
-        ({"flow": {"switch_period": 1e308}}, "OverflowError"),
+        # refused by the suite's bounds now, before any run (was: never ends / OverflowError)
+        ({"world": {"dt": 1e-300}}, "world.dt: must be >= 0.001"),
+        ({"flow": {"switch_period": 1e308}}, "flow.switch_period: must be <= 3600.0"),
+        # validates, but the episode is too long to run
+        ({"world": {"dt": 0.001, "time_limit": 3600.0}}, "steps an episode"),
     ],
 )
 def test_values_that_validate_but_cannot_run_are_one_line(tmp_path, capsys, changes, fragment):

@@ -59,6 +59,17 @@ BAD = {
         GOOD + "robots: [{random_ends: {half_width: 2, min_distance: 6}}]\n",
         ["robots[0].random_ends", "min_distance"],
     ),
+    "tiny_dt": (GOOD + "world: {dt: 1.0e-300}\n", ["world.dt", ">= 0.001"]),
+    "huge_switch_period": (GOOD + "flow: {switch_period: 1.0e308}\n", ["flow.switch_period"]),
+    "million_setting_sweep": (
+        GOOD
+        + "planners: [{name: orca, sweep: {time_horizon: "
+        + str([float(i + 1) for i in range(1000)])
+        + ", neighbor_dist: "
+        + str([float(i + 1) for i in range(1000)])
+        + "}}]\n",
+        ["planners[0]", "1000000 settings", "10000"],
+    ),
     "start_noise_reversed": (
         GOOD.replace("radius: 4.0", "radius: 4.0, start_noise: [1, 0]"),
         ["layout", "start_noise"],

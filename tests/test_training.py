@@ -154,6 +154,40 @@ def test_unknown_training_key_is_an_error(tmp_path):
         load_config(_tiny_config(tmp_path, ppo={"lr": 0.1}))
 
 
+def test_a_run_name_must_be_a_plain_file_name(tmp_path):
+    from crowdbench.training.train import load_config
+
+    for name in ("../x", "a/b", ".hidden", ""):
+        with pytest.raises(ConfigError, match="name: must match"):
+            load_config(_tiny_config(tmp_path, name=name))
+
+
+def test_invalid_checkpoints_are_one_line_errors(tmp_path):
+    import torch
+
+    from crowdbench.training.train import CHECKPOINT, train
+
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"not a checkpoint")
+    other = tmp_path / "other.pt"
+    torch.save({"x": torch.zeros(1)}, other)
+    # resume: a state that is not one
+    out = tmp_path / "resumed"
+    (out / CHECKPOINT).parent.mkdir(parents=True)
+    (out / CHECKPOINT).write_bytes(b"\x80\x02 torn")
+    with pytest.raises(ConfigError, match="last.pt: not a training checkpoint"):
+        train(_tiny_config(tmp_path), out)
+    # a warm start from garbage, or from a file that holds no training state
+    for bad, why in ((garbage, "not a training checkpoint"), (other, "no 'iter'")):
+        with pytest.raises(ConfigError, match=f"init_from: .*{why}"):
+            train(_tiny_config(tmp_path, init_from=str(bad)), tmp_path / f"warm_{bad.stem}")
+    # exporting a snapshot that is not one, from a run folder
+    (tmp_path / "export").mkdir()
+    (tmp_path / "export" / "progress.jsonl").write_text("")
+    with pytest.raises(ConfigError, match="garbage.pt: not a training checkpoint"):
+        train(_tiny_config(tmp_path), tmp_path / "export", export_from=garbage)
+
+
 def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path):
     from crowdbench.runner import read_results, run_suite
     from crowdbench.training.train import CHECKPOINT, train

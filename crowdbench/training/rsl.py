@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import pickle
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -46,6 +47,7 @@ from rsl_rl.utils import (
 from tensordict import TensorDict
 from torch import nn
 
+from crowdbench.config import ConfigError
 from planners.intention_gru.model import (
     ACTION_GAIN,
     INPUT_KEYS,
@@ -55,6 +57,33 @@ from planners.intention_gru.model import (
     load_model_config,
     make_head,
 )
+
+CHECKPOINT_KEYS = ("iter", "actor_state_dict", "critic_state_dict")  # what :meth:`save` writes
+
+
+def read_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
+    """The training state in ``path`` (``weights_only``: no pickled code is run).
+
+    Raises:
+        ConfigError: the file is missing, unreadable, or not a state :meth:`CrowdRunner.save`
+            wrote (one line, naming the file).
+    """
+    try:
+        state = torch.load(path, weights_only=True, map_location=map_location)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such training checkpoint") from None
+    except (pickle.UnpicklingError, EOFError, RuntimeError, OSError, ValueError) as exc:
+        raise ConfigError(f"{path}: not a training checkpoint: {_first_line(exc)}") from None
+    missing = [k for k in CHECKPOINT_KEYS if not isinstance(state, dict) or k not in state]
+    if missing:
+        raise ConfigError(f"{path}: not a training checkpoint (no {missing[0]!r})")
+    return state
+
+
+def _first_line(exc: BaseException, limit: int = 200) -> str:
+    """An exception's first line, cut to ``limit`` characters."""
+    text = str(exc).strip().splitlines()
+    return (text[0] if text else type(exc).__name__)[:limit]
 
 
 class IntentionGRUModel(nn.Module):
@@ -428,9 +457,19 @@ class CrowdRunner(OnPolicyRunner):
         strict: bool = True,
         map_location: str | None = None,
     ) -> dict:
-        """Read a checkpoint written by :meth:`save` (``weights_only=True``: no pickled code)."""
-        state = torch.load(path, weights_only=True, map_location=map_location or self.device)
-        self.alg.load(state, load_cfg, strict)
+        """Read a checkpoint written by :meth:`save` (``weights_only=True``: no pickled code).
+
+        Raises:
+            ConfigError: the file is missing, is not a training checkpoint, or holds a model
+                of another shape (one line, naming the file).
+        """
+        state = read_checkpoint(path, map_location or self.device)
+        try:
+            self.alg.load(state, load_cfg, strict)
+        except (RuntimeError, KeyError, ValueError, TypeError) as exc:
+            raise ConfigError(
+                f"{path}: does not fit this run's model: {_first_line(exc)}"
+            ) from None
         self.iterations_done = int(state["iter"])
         self.current_learning_iteration = max(0, self.iterations_done - 1)
         self.env_steps = int(state.get("env_steps", 0))

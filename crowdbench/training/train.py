@@ -48,9 +48,9 @@ import numpy as np
 import torch
 import yaml
 
-from crowdbench.config import ConfigError, build, param, to_dict
+from crowdbench.config import FILE_NAME, ConfigError, build, param, to_dict
 from crowdbench.scenario import Scenario, resolve_scenario
-from crowdbench.training.rsl import CrowdRunner
+from crowdbench.training.rsl import CrowdRunner, read_checkpoint
 from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
 from planners.intention_gru.model import INPUT_KEYS, load_model_config, save_policy
 
@@ -89,7 +89,9 @@ class PPOConfig:
 class TrainConfig:
     """One training run of an IntentionGRU policy (``training/*.yaml``)."""
 
-    name: str = param(doc="run name: the exported checkpoint is NAME.pt")
+    name: str = param(
+        doc="run name: the exported checkpoint is NAME.pt (a plain file name)", pattern=FILE_NAME
+    )
     planner: str = param("intention_gru", doc="registered planner the checkpoint is for")
     scenario: str = param("high_density", doc="training suite: shipped name or YAML path")
     model: str | dict[str, Any] = param(
@@ -424,8 +426,13 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
     """
     if not source.is_file():
         raise ConfigError(f"init_from: {source}: no such training checkpoint")
-    state = torch.load(source, weights_only=True, map_location="cpu")
-    runner.alg.load(state, {"actor": True, "critic": True}, True)
+    try:
+        state = read_checkpoint(source)
+        runner.alg.load(state, {"actor": True, "critic": True}, True)
+    except ConfigError as exc:
+        raise ConfigError(f"init_from: {exc}") from None
+    except (RuntimeError, KeyError, ValueError, TypeError) as exc:
+        raise ConfigError(f"init_from: {source}: does not fit this run's model: {exc}") from None
     runner.alg.actor.reset()
     runner.alg.critic.reset()
     origin = {"init_from": str(source), "init_steps": int(state.get("env_steps", 0))}
