@@ -5,7 +5,7 @@ as base64 ``data:`` URIs (the page needs nothing from the network, so it opens o
 
 * a stacked bar per planner of the composite ``F``: each part is a weight times a score,
   ``w_saf F_saf + w_suc F_suc + w_comf F_comf + w_traj F_traj + w_effic F_effic``
-  (SPEC section 4; 0.40, 0.25, 0.15, 0.12, 0.08 by default), so a bar's length is ``F``;
+  (docs/definitions.md §4; 0.40, 0.25, 0.15, 0.12, 0.08 by default), so a bar's length is ``F``;
 * a radar of the five scores, one polygon per planner.
 
 Scores are the means over seeds shown in the table. Pass the fragment to
@@ -33,6 +33,8 @@ from crowdbench.scoring import DEFAULT_WEIGHTS, Weights
 
 P = ParamSpec("P")
 R = TypeVar("R")
+
+
 def plain_text(fn: Callable[P, R]) -> Callable[P, R]:
     """Run ``fn`` with matplotlib reading every text as plain text (no mathtext, no TeX).
 
@@ -47,6 +49,7 @@ def plain_text(fn: Callable[P, R]) -> Callable[P, R]:
             return fn(*args, **kwargs)
 
     return wrapper
+
 
 PARTS = (
     ("F_saf", "saf", "safety"),
@@ -145,7 +148,7 @@ def leaderboard_charts(boards: Sequence[Board], weights: Weights = DEFAULT_WEIGH
 
     Args:
         boards: the leaderboards (:func:`crowdbench.leaderboard.build_boards`).
-        weights: the composite's weights (the scorer's defaults, SPEC section 4).
+        weights: the composite's weights (the scorer's defaults, docs/definitions.md §4).
 
     Returns:
         A ``<section>`` to pass as ``extra_html`` to :func:`crowdbench.leaderboard.write`;

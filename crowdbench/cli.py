@@ -213,9 +213,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(f"crowdbench run: {exc}") from None
     if not planners:
-        raise UsageError(
-            f"crowdbench run: {args.suite} lists no planners: give --planner NAME"
-        )
+        raise UsageError(f"crowdbench run: {args.suite} lists no planners: give --planner NAME")
     if len({p.label for p in planners}) != len(planners):
         raise UsageError(f"crowdbench run: a planner is listed twice: {args.planner}")
     if args.address is not None and args.backend != "ray":

@@ -46,7 +46,7 @@ def param(
     """Declare a dataclass field with its documentation, unit and numeric bounds.
 
     Args:
-        default: the default value (SPEC.md's where it names one).
+        default: the default value (docs/definitions.md's where it names one).
         doc: one line saying what the parameter does.
         unit: the unit of the value (``"m"``, ``"s"``, ``"m/s"``, ``""`` for none).
         ge, gt, le, lt: inclusive / exclusive bounds checked by :func:`build`.
@@ -278,9 +278,7 @@ def _check_bounds(f: dataclasses.Field, value: Any, source: str, key: str) -> No
         ):
             if bound is not None and not ok(v, bound):
                 unit = f" {meta['unit']}" if meta.get("unit") else ""
-                raise ConfigError(
-                    f"{source}: {key}: must be {op} {bound}{unit}, got {_short(v)}"
-                )
+                raise ConfigError(f"{source}: {key}: must be {op} {bound}{unit}, got {_short(v)}")
 
 
 def check_field(cls: type, name: str, value: Any, source: str, key: str | None = None) -> Any:

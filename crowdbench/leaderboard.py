@@ -1,6 +1,6 @@
 """Leaderboards: results files in, one ranked table per suite out (markdown, CSV, HTML).
 
-A row is a (planner, training scenario) pair. Its metrics (SPEC section 3) and scores
+A row is a (planner, training scenario) pair. Its metrics (docs/definitions.md §3) and scores
 (section 4) are computed per seed, then reported as the mean over seeds with the standard
 deviation; rows are ranked by mean composite ``F`` (the rank the CSV and the HTML page show),
 except that a row with planner errors ranks below every row without (its ``F`` scores
@@ -79,7 +79,7 @@ class Row:
     stats: dict[str, Summary]
     errors: int
     training_run: dict[str, Any] | None = None
-    rank: int = 0  # by mean F over the whole board, 1 first (SPEC section 4)
+    rank: int = 0  # by mean F over the whole board, 1 first (docs/definitions.md §4)
 
     @property
     def name(self) -> str:

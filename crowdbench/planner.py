@@ -28,8 +28,8 @@ Observation = dict[str, np.ndarray]
 class Sensing:
     """What a planner asks the environment to observe for each agent it drives.
 
-    A ``None`` field leaves the choice to the scenario (the robot's sensing range of SPEC
-    section 1, 5 m, always wins for robots).
+    A ``None`` field leaves the choice to the scenario (the robot's sensing range of
+    docs/definitions.md §1, 5 m, always wins for robots).
 
     Attributes:
         range: centre-to-centre distance within which neighbours are sensed (m).

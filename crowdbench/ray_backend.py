@@ -3,8 +3,8 @@
 :func:`execute_ray` keeps the contract of the local process pool (``runner._execute``): it
 yields each episode's records as it finishes and the parent appends them to the one results
 file, so resume and determinism are the local pool's (episode ``k`` of seed ``s`` depends on
-``(s, k)`` alone, SPEC section 2). Every node of the cluster must import the same crowdbench and
-the same planner plugins as the parent; Ray ships no code here. A cluster with token
+``(s, k)`` alone, docs/definitions.md §2). Every node of the cluster must import the same
+crowdbench and the same planner plugins as the parent; Ray ships no code here. A cluster with token
 authentication needs ``RAY_AUTH_MODE=token`` and its token (``RAY_AUTH_TOKEN``) in the
 environment of the run, as any Ray driver does.
 
@@ -102,8 +102,9 @@ def _play_chunk(
         if isinstance(built, str):
             yield i, runner.failed_records(scenario, choice, job, code, built)
         else:
-            yield i, runner.episode_record(
-                built, scenario, choice, job.seed, job.episode, code, watch
+            yield (
+                i,
+                runner.episode_record(built, scenario, choice, job.seed, job.episode, code, watch),
             )
 
 

@@ -1,7 +1,7 @@
 """Drawing: the scene from above, for ``render_mode``, episode figures and animations.
 
 One set of primitives (walls, discs, the crowd's fading trails, the robot's path coloured by
-its curvature change ``|dk|``, SPEC section 3) draws the env's frames (:func:`scene_frame`),
+its curvature change ``|dk|``, docs/definitions.md §3) draws the env's frames (:func:`scene_frame`),
 the published-style episode figure (:func:`plot_episode`: one panel per planner on the same
 scene) and episode animations (:func:`animate_episode`). World coordinates are metres.
 Colours are module constants so that tests can find agents by pixel colour: a disc drawn at
@@ -155,8 +155,7 @@ def draw_discs(
     if len(positions) == 0:
         return
     circles = [
-        Circle((float(x), float(y)), float(r))
-        for (x, y), r in zip(positions, radii, strict=True)
+        Circle((float(x), float(y)), float(r)) for (x, y), r in zip(positions, radii, strict=True)
     ]
     ax.add_collection(
         PatchCollection(
@@ -196,7 +195,7 @@ class PathCurvature:
             the middle of (the end segments take their neighbour's); ``nan`` without windows.
         discontinuities: ``(D, 2)`` midpoints of the middle segments of the windows with
             ``dk >= tau_k`` (m).
-        n_windows: number of four-point windows (SPEC section 3).
+        n_windows: number of four-point windows (docs/definitions.md §3).
     """
 
     segments: np.ndarray
@@ -805,8 +804,15 @@ def plot_episode(
         msg = _mismatch_text(rp)
         if msg:
             ax.text(
-                0.5, 0.01, msg, transform=ax.transAxes, ha="center", va="bottom",
-                fontsize=7, color="#b00020", wrap=True,
+                0.5,
+                0.01,
+                msg,
+                transform=ax.transAxes,
+                ha="center",
+                va="bottom",
+                fontsize=7,
+                color="#b00020",
+                wrap=True,
             )
     for ax in axes[1:]:
         if ax.get_subplotspec().colspan.start > 0:  # type: ignore[union-attr]

@@ -1,7 +1,7 @@
 """Suite runner: planners x seeds x episodes, in child processes, appended to a results file.
 
 Every planner meets exactly the same scenes: episode ``k`` of seed ``s`` depends on ``(s, k)``
-alone (SPEC section 2), so results do not depend on the number of workers or on the order in
+alone (docs/definitions.md §2), so results do not depend on the number of workers or on the order in
 which episodes finish. Each finished episode is appended to ``OUT/results.jsonl`` as one JSON
 line, written with a single ``write`` on a file opened for appending, then flushed to disk: a
 killed run leaves whole lines only (a torn last line from an older crash is reported and

@@ -102,13 +102,19 @@ def test_rows_are_grouped_by_training_scenario_and_keep_their_rank(tmp_path):
             recs.append({**r, "training": f"{density}_density", "training_run": runs[density]})
     board = lb.build_boards(recs, _manifest(tmp_path))[0]
     assert [r.planner for r in board.rows] == ["orca", "gru(density=low)", "gru(density=high)"]
-    assert [r.rank for r in board.rows] == [3, 2, 1]  # rank stays the rank by F (SPEC 4)
+    assert [r.rank for r in board.rows] == [
+        3,
+        2,
+        1,
+    ]  # rank stays the rank by F (docs/definitions.md §4)
     md = lb.to_markdown([board])
     assert "| gru(density=high) | high_density (cpu, 10.00M steps + 1.60M warm start) |" in md
     assert "| gru(density=low) | low_density (cpu, 10.00M steps) |" in md
     table = list(csv.DictReader(io.StringIO(lb.to_csv([board]))))
     assert [(t["rank"], t["training_model"], t["training_steps"]) for t in table] == [
-        ("3", "", ""), ("2", "cpu", "10000000"), ("1", "cpu", "10000000")
+        ("3", "", ""),
+        ("2", "cpu", "10000000"),
+        ("1", "cpu", "10000000"),
     ]
 
 
@@ -124,8 +130,11 @@ def test_rows_mixing_checkpoints_are_refused(tmp_path):
     one = {"model": "cpu", "steps": 100, "init_steps": 0}
     recs = [
         {**_rec("gru", 0, 0, "success"), "training": "low_density", "training_run": one},
-        {**_rec("gru", 0, 1, "success"), "training": "low_density",
-         "training_run": {**one, "steps": 200}},
+        {
+            **_rec("gru", 0, 1, "success"),
+            "training": "low_density",
+            "training_run": {**one, "steps": 200},
+        },
     ]
     with pytest.raises(ResultsError, match="mix 2 checkpoints"):
         lb.build_boards(recs, _manifest(tmp_path))
@@ -147,12 +156,14 @@ def test_rows_with_planner_errors_are_marked_and_rank_below_complete_rows(tmp_pa
     assert "| collides |" in md
     table = list(csv.DictReader(io.StringIO(lb.to_csv(boards))))
     assert [(t["planner"], t["planner_errors"]) for t in table] == [
-        ("collides", "0"), ("once", "1"), ("crashes", "10")
+        ("collides", "0"),
+        ("once", "1"),
+        ("crashes", "10"),
     ]
 
 
 def test_markup_and_formulas_in_names_stay_plain_text(tmp_path):
-    suite = "=HYPERLINK(\"http://x\")<script>alert(1)</script>|x"
+    suite = '=HYPERLINK("http://x")<script>alert(1)</script>|x'
     planner = "+cmd|' /C calc'!A0<img src=x onerror=alert(1)>"
     recs = [dict(_rec(planner, 0, k, "success"), suite=suite) for k in range(3)]
     boards = lb.build_boards(recs, _manifest(tmp_path))

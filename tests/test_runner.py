@@ -169,8 +169,9 @@ def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):
 def test_verify_replays_and_catches_a_tampered_record(tmp_path):
     from crowdbench.runner import verify
 
-    path = run_suite(SUITE, ["orca_full", "sfm"], tmp_path, seeds=2, episodes=3, workers=1,
-                     progress=False)
+    path = run_suite(
+        SUITE, ["orca_full", "sfm"], tmp_path, seeds=2, episodes=3, workers=1, progress=False
+    )
     checked, problems, _ = verify(path, sample=100)
     assert checked == 12 and problems == []
     lines = path.read_text().splitlines()
