@@ -6,15 +6,11 @@ Importing crowdbench registers one Gymnasium id per shipped suite,
 ``gymnasium.make("crowdbench/HighDensity-v0")`` (see :mod:`crowdbench.gym_env`).
 """
 
-import importlib.metadata
-
 from crowdbench.env import CrowdEnv, env, parallel_env
 from crowdbench.gym_env import CrowdGymEnv, register_envs
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
-
-# pyproject.toml holds the version; the installed metadata (wheel or editable) carries it here
-__version__ = importlib.metadata.version("crowdbench")
+from crowdbench.version import __version__
 
 register_envs()
 

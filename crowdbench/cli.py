@@ -25,6 +25,7 @@ from crowdbench.render_cli import (
     cmd_plot_training,
     cmd_render,
 )
+from crowdbench.training.arguments import add_train_arguments, positive_int
 
 USER_ERRORS: tuple[type[BaseException], ...] = (
     ConfigError,
@@ -119,7 +120,7 @@ def _parser() -> argparse.ArgumentParser:
 
     ve = sub.add_parser("verify", help="replay a sample of a results file and compare exactly")
     ve.add_argument("results", help="a results.jsonl file or the folder holding it")
-    ve.add_argument("--sample", type=_positive, default=20, help="episodes to replay (20)")
+    ve.add_argument("--sample", type=positive_int, default=20, help="episodes to replay (20)")
     ve.add_argument("--seed", type=_non_negative, default=0, help="seed of the sampling (0)")
     ve.add_argument("--allow-import", action="append", default=[], metavar="NAME",
                     help=ALLOW_IMPORT_HELP)  # fmt: skip
@@ -134,18 +135,6 @@ def _parser() -> argparse.ArgumentParser:
     add_render_parser(sub)
     add_plot_training_parser(sub)
     return p
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a positive integer, got {text[:40]!r}"
-        ) from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
 
 
 def _protocol(field: str) -> Any:
@@ -169,7 +158,7 @@ def _protocol(field: str) -> Any:
 
 
 def _workers(text: str) -> int:
-    value = _positive(text)
+    value = positive_int(text)
     if value > 256:  # runner.MAX_WORKERS, not imported here: the parser starts fast
         raise argparse.ArgumentTypeError(f"expected at most 256 workers, got {text}")
     return value
@@ -332,22 +321,6 @@ def _cmd_export(args: argparse.Namespace) -> int:
     out = args.out or str(Path(args.checkpoint).with_suffix(".onnx"))
     print(f"wrote {export_onnx(args.checkpoint, out)}")
     return 0
-
-
-def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    """The arguments of ``crowdbench train`` (also ``python -m crowdbench.training.train``)."""
-    parser.add_argument("config", help="training config YAML (see training/)")
-    parser.add_argument("--out", help="run folder (default: runs/train/<config name>)")
-    parser.add_argument(
-        "--steps", type=_positive, help="total environment steps (overrides config)"
-    )
-    parser.add_argument("--no-resume", action="store_true", help="start over in --out")
-    parser.add_argument(
-        "--export-from",
-        metavar="STATE",
-        help="train nothing: export the policy of this training state of the run "
-        "(OUT/checkpoints/step_<steps>.pt or last.pt)",
-    )
 
 
 def _cmd_train(args: argparse.Namespace) -> int:

@@ -12,12 +12,12 @@ Each task plays a chunk of up to :data:`CHUNK` episodes of one planner and strea
 ``(index in chunk, records)`` after each (a Ray streaming generator), so the parent knows which
 episode a worker was playing when it died: the first of its chunk not yet streamed back. That
 episode is played again in a task of its own, the rest of the chunk in another; one whose worker
-dies :data:`~crowdbench.runner.MAX_WORKER_DEATHS` times is recorded as ``planner_error``, as the
+dies :data:`~crowdbench.episodes.MAX_WORKER_DEATHS` times is recorded as ``planner_error``, as the
 local pool does. Ray's own retries (``max_retries``) run a task again from its start and count
 deaths per task, not per episode, so they are off and the parent does the retrying.
 
 Planner timeouts: the parent cannot kill a Ray worker as the local pool's parent kills its
-child, so each task arms a SIGALRM deadline around each planner call (``runner.deadline``); a
+child, so each task arms a SIGALRM deadline around each planner call (``episodes.deadline``); a
 Ray task of a plain (non-actor) remote function runs on the main thread of its worker process,
 where that deadline works. The task checks this and refuses to run without it rather than run
 without a limit. A planner that blocks the signal (a compiled loop) is not stopped there.
@@ -49,9 +49,9 @@ from typing import Any
 import ray
 import ray.exceptions
 
-from crowdbench import runner
+from crowdbench import episodes
 from crowdbench.config import ConfigError
-from crowdbench.runner import MAX_WORKER_DEATHS, Job, PlannerChoice, code_version
+from crowdbench.episodes import MAX_WORKER_DEATHS, Job, PlannerChoice, code_version
 from crowdbench.scenario import Scenario, from_dict
 
 CHUNK = 8  # most episodes a task plays: a task costs ~ms to schedule, an episode 10 ms and up
@@ -60,12 +60,12 @@ IN_FLIGHT_PER_CPU = 2  # tasks submitted ahead of the cluster's CPUs
 CACHE_SIZE = 16  # (scenario, planner) sims a worker keeps between tasks
 START_TIMEOUT = 60.0  # s: a local cluster that is not up by then is an error
 
-_CACHE: dict[tuple[str, str, str], tuple[Scenario, runner.Built | str]] = {}
+_CACHE: dict[tuple[str, str, str], tuple[Scenario, episodes.Built | str]] = {}
 
 
 def _sim_for(
-    spec: dict[str, Any], digest: str, choice: PlannerChoice, watch: runner.Watch
-) -> tuple[Scenario, runner.Built | str]:
+    spec: dict[str, Any], digest: str, choice: PlannerChoice, watch: episodes.Watch
+) -> tuple[Scenario, episodes.Built | str]:
     """The sim of ``(scenario, planner)`` in this worker, built on first use and kept.
 
     The second value is the reason, as a string, where the planner could not be built.
@@ -75,7 +75,7 @@ def _sim_for(
         if len(_CACHE) >= CACHE_SIZE:
             _CACHE.clear()
         scenario = from_dict(spec, "<run>")
-        _CACHE[key] = (scenario, runner.build_sim(scenario, choice, watch))
+        _CACHE[key] = (scenario, episodes.build_sim(scenario, choice, watch))
     return _CACHE[key]
 
 
@@ -94,17 +94,19 @@ def _play_chunk(
     faulthandler.disable()  # a plugin that crashes its worker is reported by the parent
 
     def watch() -> contextlib.AbstractContextManager[None]:
-        return runner.deadline(timeout)
+        return episodes.deadline(timeout)
 
     for i, job in enumerate(chunk):
         choice = choices[job.planner]
         scenario, built = _sim_for(spec, digest, choice, watch)
         if isinstance(built, str):
-            yield i, runner.failed_records(scenario, choice, job, code, built)
+            yield i, episodes.failed_records(scenario, choice, job, code, built)
         else:
             yield (
                 i,
-                runner.episode_record(built, scenario, choice, job.seed, job.episode, code, watch),
+                episodes.episode_record(
+                    built, scenario, choice, job.seed, job.episode, code, watch
+                ),
             )
 
 
@@ -212,7 +214,7 @@ def _stream(
                     if rest:
                         queue.append(rest)
                     if deaths[suspect] >= MAX_WORKER_DEATHS:
-                        yield runner.failed_records(
+                        yield episodes.failed_records(
                             scenario,
                             choices[suspect.planner],
                             suspect,

@@ -41,11 +41,12 @@ from matplotlib.patheffects import withStroke
 
 from crowdbench.charts import plain_text
 from crowdbench.config import ConfigError
+from crowdbench.episodes import ROUND_DIGITS, PlannerChoice, build_sim, episode_record
+from crowdbench.figure_formats import ANIMATION_SUFFIXES, DISC_INTERVAL, STATIC_SUFFIXES
 from crowdbench.metrics import TAU_K, curvature_changes, merge_close_points
-from crowdbench.render_cli import ANIMATION_SUFFIXES, DISC_INTERVAL, STATIC_SUFFIXES
-from crowdbench.runner import ROUND_DIGITS, PlannerChoice, ResultsError
+from crowdbench.runner import ResultsError
 from crowdbench.scenario import Scenario, from_dict
-from crowdbench.sim import CrowdSim, PlannerError
+from crowdbench.sim import CrowdSim
 
 ROBOT_COLOR = "#d62728"  # red
 HUMAN_COLOR = "#1f77b4"  # blue
@@ -489,19 +490,22 @@ def replay(records: Sequence[Mapping[str, Any]], definition: Mapping[str, Any]) 
             f"{first.get('planner')}: record has no planner_name/planner_params: cannot replay"
         )
     scenario = from_dict(definition, f"scenario {first.get('scenario_hash')}")
-    planner = PlannerChoice(first["planner_name"], dict(first["planner_params"])).build()
-    sim = CrowdSim(scenario, robot_planner=planner)
-    sim.reset(int(first["seed"]), int(first["episode"]))
-    positions = [sim.positions.copy()]
-    active = [sim.world.active.copy()]
-    error = None
-    try:
-        while not sim.done:
-            sim.step(sim.planned(sim.observations()))
-            positions.append(sim.positions.copy())
-            active.append(sim.world.active.copy())
-    except PlannerError as exc:
-        error = str(exc)
+    choice = PlannerChoice(first["planner_name"], dict(first["planner_params"]))
+    built = build_sim(scenario, choice)
+    if isinstance(built, str):
+        raise ConfigError(built)
+    sim = built.sim
+    positions: list[np.ndarray] = []
+    active: list[np.ndarray] = []
+
+    def keep(sim: CrowdSim) -> None:  # every agent, where the records keep the robots only
+        positions.append(sim.positions.copy())
+        active.append(sim.world.active.copy())
+
+    # played as the runner played it (one path for an episode), every agent kept
+    seed, k = int(first["seed"]), int(first["episode"])
+    played = episode_record(built, scenario, choice, seed, k, on_step=keep)
+    error = played[0]["reason"] if played[0]["outcome"] == "planner_error" else None
     pos = np.stack(positions)
     ordered = tuple(sorted((dict(r) for r in records), key=lambda r: int(r.get("robot", 0))))
     deviation = 0.0

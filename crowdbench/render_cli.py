@@ -13,10 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from crowdbench.config import ConfigError
+from crowdbench.figure_formats import ANIMATION_SUFFIXES, DISC_INTERVAL, STATIC_SUFFIXES
 
-DISC_INTERVAL = 4.0  # s: default time between the instants whose discs a figure draws
-STATIC_SUFFIXES = (".png", ".pdf", ".svg")
-ANIMATION_SUFFIXES = (".gif", ".mp4")
 MAX_FPS = 240
 MIN_DPI, MAX_DPI = 10.0, 1200.0
 

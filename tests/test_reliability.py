@@ -13,7 +13,8 @@ from pathlib import Path
 import faulty
 import pytest
 
-from crowdbench.runner import MAX_REASON, read_results, run_suite
+from crowdbench.episodes import MAX_REASON
+from crowdbench.runner import read_results, run_suite
 from crowdbench.scenario import resolve_scenario
 from crowdbench.sim import CrowdSim
 

@@ -453,7 +453,7 @@ def export_run(
     ``rates`` are the training outcome rates reported as final; ``exported_from`` names the
     training state exported when it is not the end of the run.
     """
-    from crowdbench.runner import code_version
+    from crowdbench.episodes import code_version
     from crowdbench.training.curves import plot_training
 
     scenario = env.scenario
@@ -508,7 +508,7 @@ def _restore_handlers(previous: dict[int, Any]) -> None:
 
 
 def run_train_command(args: argparse.Namespace) -> int:
-    """``crowdbench train`` with parsed arguments (``crowdbench.cli.add_train_arguments``)."""
+    """``crowdbench train`` with parsed arguments (see :mod:`crowdbench.training.arguments`)."""
     out = args.out or str(Path("runs") / "train" / Path(args.config).stem)
     path = train(
         args.config,
@@ -523,7 +523,7 @@ def run_train_command(args: argparse.Namespace) -> int:
 
 def main_train(argv: Sequence[str] | None = None) -> int:
     """``crowdbench train CONFIG.yaml [--out DIR] [--steps N] [--no-resume] [--export-from S]``."""
-    from crowdbench.cli import add_train_arguments
+    from crowdbench.training.arguments import add_train_arguments
 
     parser = argparse.ArgumentParser(prog="crowdbench train", description=train.__doc__)
     add_train_arguments(parser)

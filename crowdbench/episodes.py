@@ -1,0 +1,357 @@
+"""One episode, played one way: a planner under test, its sim, and the records it leaves.
+
+:func:`build_sim` builds the planner and its :class:`~crowdbench.sim.CrowdSim`,
+:func:`episode_record` plays episode ``k`` of seed ``s`` and returns one record a robot, and
+:func:`failed_records` stands for an episode whose planner could not run. The suite runner's
+process pool (:mod:`crowdbench.runner`) and the Ray backend (:mod:`crowdbench.ray_backend`)
+both play episodes through these functions, so a record is built in one place; every call
+into planner code runs under a ``watch`` (the pool's watchdog, or a deadline) and whatever
+it raises ends the episode as ``planner_error``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import signal
+import subprocess
+import threading
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from crowdbench import pool
+from crowdbench.config import ConfigError
+from crowdbench.planner import Planner
+from crowdbench.registry import make_planner
+from crowdbench.scenario import PlannerRef, Scenario
+from crowdbench.sim import CrowdSim, PlannerError
+from crowdbench.version import __version__
+
+ROUND_DIGITS = 5  # positions and distances are stored to 10 micrometres
+
+FORMAT_VERSION = 1
+
+MAX_WORKER_DEATHS = 2  # an episode whose worker dies this often is recorded as planner_error
+
+PLANNER_TIMEOUT = 30.0  # s: a planner call that takes longer is a planner_error
+
+# the paths of the checkout whose uncommitted changes make a results file "+dirty"
+RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
+
+
+def code_version(root: Path | None = None) -> dict[str, str]:
+    """The package version and, where the code is a git checkout, its commit.
+
+    ``+dirty`` marks uncommitted changes to what makes results: the package, the planners (and
+    their checkpoints), the suites and the pinned dependencies (:data:`RESULT_SOURCES`). Other
+    tracked files (training logs being written, README, tests) do not change an episode.
+    """
+    root = root or Path(__file__).resolve().parent.parent
+    commit = "unknown"
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
+        )
+        if out.returncode == 0:
+            commit = out.stdout.strip()
+            dirty = subprocess.run(
+                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--"]
+                + list(RESULT_SOURCES),
+                capture_output=True,
+                text=True,
+                timeout=5,
+            )
+            if dirty.stdout.strip():
+                commit += "+dirty"
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"version": __version__, "commit": commit}
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerChoice:
+    """The planner under test: registered name or ``"pkg.mod:Class"``, with parameters."""
+
+    name: str
+    params: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        """Row name in results and leaderboards: the name, plus any parameters given."""
+        if not self.params:
+            return self.name
+        inner = ",".join(f"{k}={v}" for k, v in sorted(self.params.items()))
+        return f"{self.name}({inner})"
+
+    def build(self) -> Planner:
+        """A fresh instance."""
+        return make_planner(self.name, **self.params)
+
+
+def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
+    """``"orca"``, ``"orca:time_horizon=2"`` style strings, or refs, to a :class:`PlannerChoice`.
+
+    Parameters after the first ``"="``-bearing part are ``key=value`` pairs separated by
+    commas, values parsed as YAML scalars (``2`` is an int, ``2.0`` a float, ``true`` a bool).
+    """
+    if isinstance(text, PlannerChoice):
+        return text
+    if isinstance(text, PlannerRef):
+        return PlannerChoice(text.name, dict(text.params))
+    import yaml
+
+    name, params = text, {}
+    if "=" in text:
+        head, _, tail = text.partition("=")
+        name, _, first_key = head.rpartition(":") if ":" in head else ("", "", head)
+        if not name:
+            raise ValueError(f"planner {text!r}: give parameters as NAME:key=value,key=value")
+        pairs = (first_key + "=" + tail).split(",")
+        for pair in pairs:
+            key, sep, value = pair.partition("=")
+            if not sep or not key.strip():
+                raise ValueError(f"planner {text!r}: bad parameter {pair!r} (expected key=value)")
+            try:
+                params[key.strip()] = yaml.safe_load(value)
+            except yaml.YAMLError as exc:
+                problem = getattr(exc, "problem", None) or "invalid YAML"
+                raise ValueError(f"planner {text[:200]!r}: {key.strip()}: {problem}") from None
+    return PlannerChoice(name, params)
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One episode to play."""
+
+    planner: int  # index into the run's planner list
+    seed: int
+    episode: int
+
+
+@dataclasses.dataclass(frozen=True)
+class Built:
+    """A planner under test, the sim it drives, and what its records say it is."""
+
+    sim: CrowdSim
+    planner: Planner
+    identity: dict[str, Any]  # planner_params, training, training_run
+
+
+Watch = Callable[[], contextlib.AbstractContextManager[None]]
+
+
+def build_sim(scenario: Scenario, choice: PlannerChoice, watch: Watch = pool.watch) -> Built | str:
+    """Build ``choice`` and its sim; the reason as a string when the planner's code fails.
+
+    Every call into the planner's code (its constructor, ``sensing``, ``params_dict``) runs
+    under ``watch``; whatever it raises, ``SystemExit`` and ``KeyboardInterrupt`` included, is
+    the planner's failure. A failure of the scene itself (its crowd's planners) propagates.
+    """
+    try:
+        with watch():
+            planner = choice.build()
+            planner.sensing()
+            identity = {
+                "planner_params": planner.params_dict(),
+                "training": getattr(planner, "training_scenario", None),
+                "training_run": getattr(planner, "training_run", None),
+            }
+            json.dumps(identity)  # records are JSON: fail here, not in the parent's write
+    except BaseException as exc:  # noqa: BLE001 - any failure of plugin code is the planner's
+        return cut_reason(f"planner {choice.label} could not be built: {pool.describe(exc)}")
+    try:
+        sim = CrowdSim(scenario, robot_planner=planner)
+    except Exception as exc:  # noqa: BLE001 - values that validate but do not build a scene
+        message = f"{scenario.name}: the scene cannot be set up: {pool.describe(exc)}"
+        raise ConfigError(message) from None
+    return Built(sim, planner, identity)
+
+
+def episode_record(
+    built: Built,
+    scenario: Scenario,
+    choice: PlannerChoice,
+    seed: int,
+    k: int,
+    code: dict[str, str] | None = None,
+    watch: Watch = pool.watch,
+    on_step: Callable[[CrowdSim], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Play episode ``k`` of ``seed`` with ``built``'s planner driving the robots.
+
+    One record a robot. Every call into planner code runs under ``watch`` (the pool's
+    watchdog, or a deadline); whatever it raises ends the episode as ``planner_error``.
+    ``on_step`` sees the sim after the reset and after every step (a replay draws the crowd
+    from it); it only reads.
+    """
+    sim = built.sim
+    try:
+        sim.reset(seed, k, reset_planners=False)
+    except ConfigError as exc:
+        raise ConfigError(f"{scenario.name}: episode {k} of seed {seed}: {exc}") from None
+    n_r = sim.n_robots
+    episode = sim.episode
+    assert episode is not None
+    positions = [sim.positions[:n_r].copy()]
+    distances: list[np.ndarray] = []
+    reason = None
+    if on_step is not None:
+        on_step(sim)
+    try:
+        planner_call(lambda: reset_planners(sim), watch)
+        while not sim.done:
+            obs = sim.observations()
+            desired = planner_call(lambda: sim.planned(obs), watch)  # noqa: B023 - called now
+            res = sim.step(desired)
+            positions.append(sim.positions[:n_r].copy())
+            distances.append(np.where(res.was_active, res.d_human, np.nan))
+            if on_step is not None:
+                on_step(sim)
+    except PlannerError as exc:
+        reason = cut_reason(str(exc))
+    pos = np.stack(positions, axis=1)  # (R, T+1, 2)
+    dist = np.stack(distances, axis=1) if distances else np.zeros((n_r, 0))
+    ident = built.identity
+    records = []
+    for r in range(n_r):
+        outcome = sim.robot_outcome[r] if reason is None else "planner_error"
+        # a robot's track ends when it is done: it no longer moves
+        steps = int(np.sum(~np.isnan(dist[r]))) if reason is None else dist.shape[1]
+        records.append(
+            {
+                **record_head(scenario, choice, ident["planner_params"], code, seed, k, r),
+                "training": ident["training"],
+                "training_run": ident["training_run"],
+                "outcome": outcome,
+                "reason": reason,
+                "time": float(sim.robot_time[r]) if reason is None else sim.time,
+                "optimal_time": episode.optimal_time(r),  # its own start and goal (random?)
+                "positions": np.round(pos[r, : steps + 1], ROUND_DIGITS).tolist(),
+                "distances": [
+                    None if not math.isfinite(d) else round(float(d), ROUND_DIGITS)
+                    for d in dist[r, :steps]
+                ],
+            }
+        )
+    return records
+
+
+MAX_REASON = 500  # characters of a planner error kept in its record
+
+
+def cut_reason(text: str) -> str:
+    """``text`` cut to :data:`MAX_REASON` characters: a planner error as its record keeps it."""
+    return text if len(text) <= MAX_REASON else text[: MAX_REASON - 3] + "..."
+
+
+def reset_planners(sim: CrowdSim) -> None:
+    """``Planner.reset`` of every group, as ``CrowdSim.reset`` does, apart from episode setup."""
+    for g in sim.groups:
+        if g.planner is not None:
+            g.planner.reset(len(g.rows), sim.dt)
+
+
+T = TypeVar("T")
+
+
+def planner_call(fn: Callable[[], T], watch: Watch) -> T:
+    """``fn()`` under ``watch``; anything it raises, exits included, as a :class:`PlannerError`."""
+    try:
+        with watch():
+            return fn()
+    except PlannerError:
+        raise
+    except pool.CallTimeout as exc:
+        raise PlannerError(str(exc)) from None
+    except BaseException as exc:  # noqa: BLE001 - sys.exit, KeyboardInterrupt from a plugin
+        raise PlannerError(f"a planner raised {pool.describe(exc)}") from None
+
+
+class PlannerTimeout(Exception):
+    """A planner call ran past the per-call time limit."""
+
+
+@contextlib.contextmanager
+def deadline(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`PlannerTimeout` inside the block after ``seconds`` (main thread only).
+
+    The in-process limit of a Ray task, whose parent cannot kill it; the local pool's children
+    are timed by their parent instead (:func:`crowdbench.pool.watch`).
+    """
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(signum: int, frame: Any) -> None:
+        raise PlannerTimeout(f"planner call took longer than {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def record_head(
+    scenario: Scenario,
+    choice: PlannerChoice,
+    params: dict[str, Any],
+    code: dict[str, str] | None,
+    seed: int,
+    k: int,
+    robot: int,
+) -> dict[str, Any]:
+    """The fields that say which episode a record is of, and what made it."""
+    return {
+        "kind": "episode",
+        "format": FORMAT_VERSION,
+        "suite": scenario.name,
+        "scenario_hash": scenario.digest(),
+        "planner": choice.label,
+        "planner_name": choice.name,
+        "planner_params": params,
+        "code": code or {},
+        "seed": seed,
+        "episode": k,
+        "robot": robot,
+    }
+
+
+def failed_records(
+    scenario: Scenario,
+    choice: PlannerChoice,
+    job: Job,
+    code: dict[str, str],
+    reason: str,
+    identity: dict[str, Any] | None = None,
+) -> list[dict[str, Any]]:
+    """``planner_error`` records of an episode that left no track (see :func:`_execute`).
+
+    ``identity`` is what the planner's worker said the planner is (its parameters, training),
+    when it got that far; the records then join the planner's others on a leaderboard.
+    """
+    ident = identity or {"planner_params": dict(choice.params)}
+    episode = scenario.episode(job.seed, job.episode)  # the robots' ends, drawn or fixed
+    return [
+        {
+            **record_head(
+                scenario, choice, ident["planner_params"], code, job.seed, job.episode, r
+            ),
+            "training": ident.get("training"),
+            "training_run": ident.get("training_run"),
+            "outcome": "planner_error",
+            "reason": cut_reason(reason),
+            "time": 0.0,
+            "optimal_time": episode.optimal_time(r),
+            "positions": [episode.positions[r].tolist()],
+            "distances": [],
+        }
+        for r in range(scenario.n_robots)
+    ]
