@@ -201,7 +201,7 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
             f"got {_kind(value)}"
         )
     variants = vars(tp).get("variants") if isinstance(tp, type) else None
-    if isinstance(variants, dict):
+    if isinstance(variants, Mapping):
         # a tagged union: the mapping's ``type`` key picks the dataclass
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: {key}: expected a mapping with a 'type' key")

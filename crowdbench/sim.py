@@ -26,11 +26,12 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
+from crowdbench.layouts import Crowd
 from crowdbench.observation import ObservationShape, observe, observe_batch
 from crowdbench.planner import Observation, Planner, Sensing
 from crowdbench.registry import make_planner
 from crowdbench.reward import reward_terms
-from crowdbench.scenario import Crowd, Episode, PlannerRef, Scenario
+from crowdbench.scenario import Episode, PlannerRef, Scenario
 from crowdbench.world import World, step_worlds, swept_distances_batch
 from crowdbench.world import stack_batch as _stack
 

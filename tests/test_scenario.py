@@ -8,14 +8,8 @@ import numpy as np
 import pytest
 
 from crowdbench.config import ConfigError
-from crowdbench.scenario import (
-    CircleCrossing,
-    Crowd,
-    RandomEnds,
-    load,
-    resolve_scenario,
-    shipped_suites,
-)
+from crowdbench.layouts import CircleCrossing, Crowd
+from crowdbench.scenario import RandomEnds, load, resolve_scenario, shipped_suites
 
 GOOD = """\
 name: t
@@ -267,7 +261,7 @@ def _crowdsim_placement(rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls):
 
 def test_compiled_circle_placement_draws_what_numpy_draws():
     """``_place_on_circle`` is CrowdSim's placement, number for number."""
-    from crowdbench.scenario import _place_on_circle
+    from crowdbench.layouts import _place_on_circle
 
     radius, lo, hi, gap = 6.0, 0.0, 2.0, 0.25
     fixed = np.array([[0.0, -4.0], [0.0, 4.0]])
