@@ -6,7 +6,10 @@ slow tests of files whose owners have not marked them yet. `make test-fast` dese
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import types
+from pathlib import Path
 
 import pytest
 
@@ -85,3 +88,16 @@ def with_humans(name: str, planner: str = "linear", **changes) -> Scenario:
 @pytest.fixture
 def low_linear() -> Scenario:
     return with_humans("low_density")
+
+
+def load_script(relative: str) -> types.ModuleType:
+    """A script of the repository (``bench/fidelity.py``) loaded as a module, by its path.
+
+    Scripts are not packages: loading one by path needs no ``sys.path`` edit.
+    """
+    path = Path(__file__).resolve().parents[1] / relative
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    assert spec and spec.loader, path
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

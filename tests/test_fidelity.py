@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
+from conftest import load_script
 
 from crowdbench.scenario import resolve_scenario
 
-_BENCH = Path(__file__).resolve().parents[1] / "bench" / "fidelity.py"
-
 
 def _fidelity():
-    spec = importlib.util.spec_from_file_location("fidelity", _BENCH)
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench/fidelity.py")
 
 
 @pytest.mark.slow

@@ -3,21 +3,15 @@
 from __future__ import annotations
 
 import gzip
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
-
-_SCRIPT = Path(__file__).resolve().parents[1] / "training" / "resume.py"
+from conftest import load_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("resume_state", _SCRIPT)
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("training/resume.py")
 
 
 def _run(tmp_path: Path, iterations: int) -> Path:
