@@ -15,6 +15,7 @@ import contextlib
 import dataclasses
 import json
 import math
+import re
 import signal
 import subprocess
 import threading
@@ -45,14 +46,19 @@ RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
 
 
 def code_version(root: Path | None = None) -> dict[str, str]:
-    """The package version and, where the code is a git checkout, its commit.
+    """The package version and, where the code is a git checkout of crowdbench, its commit.
 
     ``+dirty`` marks uncommitted changes to what makes results: the package, the planners (and
     their checkpoints), the suites and the pinned dependencies (:data:`RESULT_SOURCES`). Other
-    tracked files (training logs being written, README, tests) do not change an episode.
+    tracked files (training logs being written, README, tests) do not change an episode. An
+    installed wheel lies in ``site-packages``, whose folder may sit inside some other git
+    repository: only a folder holding crowdbench's own ``pyproject.toml`` is asked.
     """
     root = root or Path(__file__).resolve().parent.parent
     commit = "unknown"
+    if not _is_checkout(root):
+        return {"version": __version__, "commit": commit}
+
     try:
         out = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
@@ -71,6 +77,15 @@ def code_version(root: Path | None = None) -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         pass
     return {"version": __version__, "commit": commit}
+
+
+def _is_checkout(root: Path) -> bool:
+    """Whether ``root`` is crowdbench's source tree: its ``pyproject.toml`` names crowdbench."""
+    try:
+        text = (root / "pyproject.toml").read_text()
+    except OSError:
+        return False
+    return re.search(r'^name\s*=\s*"crowdbench"\s*$', text, re.MULTILINE) is not None
 
 
 @dataclasses.dataclass(frozen=True)
