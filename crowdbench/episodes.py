@@ -58,7 +58,6 @@ def code_version(root: Path | None = None) -> dict[str, str]:
     commit = "unknown"
     if not _is_checkout(root):
         return {"version": __version__, "commit": commit}
-
     try:
         out = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
