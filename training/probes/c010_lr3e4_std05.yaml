@@ -1,5 +1,6 @@
-# Probe of the learned-baselines reward sweep (planners/checkpoints/README.md, "Sweep"):
-# c = 0.1 (docs/definitions.md §5's published terms); learning rate 3e-4 and initial action std 0.5 m/s, to learn within a short probe.
+# Probe of the learned-baselines reward sweep (planners/checkpoints/README.md, "Reward sweep"):
+# c = 0.1 (the published terms, docs/definitions.md §5); learning rate 3e-4 and initial
+# action std 0.5 m/s, to learn within a short probe.
 # High density, from scratch, 1.5e6 steps; judged by the deterministic policy on seed 500
 # (training/evaluate_snapshots.py), never by training return or the leaderboard seeds.
 # Launch: crowdbench train training/probes/c010_lr3e4_std05.yaml --out runs/probes/c010_lr3e4_std05

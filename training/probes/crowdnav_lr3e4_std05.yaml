@@ -1,4 +1,4 @@
-# Probe of the learned-baselines reward sweep (planners/checkpoints/README.md, "Sweep"):
+# Probe of the learned-baselines reward sweep (planners/checkpoints/README.md, "Reward sweep"):
 # CrowdNav++'s reward scale (docs/definitions.md §5's fallback): collision -20, goal +10, discomfort (d - 0.25) 10 dt within 0.25 m, progress 2 per metre; learning rate 3e-4 and initial action std 0.5 m/s, to learn within a short probe.
 # High density, from scratch, 1.5e6 steps; judged by the deterministic policy on seed 500
 # (training/evaluate_snapshots.py), never by training return or the leaderboard seeds.
