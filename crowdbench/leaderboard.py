@@ -315,7 +315,7 @@ def to_csv(boards: Sequence[Board]) -> str:
 
 def _md(text: str) -> str:
     """Text as plain text in markdown: HTML escaped, no table breaks, on one line."""
-    return " ".join(html.escape(str(text)).replace("|", "\\|").split())
+    return " ".join(html.escape(str(text), quote=False).replace("|", "\\|").split())
 
 
 def _cell(text: Any) -> Any:

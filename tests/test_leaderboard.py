@@ -170,6 +170,8 @@ def test_markup_and_formulas_in_names_stay_plain_text(tmp_path):
     md = lb.to_markdown(boards)
     assert "<script>" not in md and "<img" not in md and "&lt;script&gt;" in md
     assert "\\|x" in md  # a | would end the table cell
+    # quotes need no escaping in markdown text: a suite named "CrowdSim's" reads as written
+    assert "' /C calc'" in md and "&#x27;" not in md
     rows = list(csv.reader(io.StringIO(lb.to_csv(boards))))
     assert rows[1][0] == "'" + suite and rows[1][2] == "'" + planner  # not formulas
     page = lb.to_html(boards)
