@@ -346,3 +346,15 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
         assert sum(float(x.rstrip("%")) for x in r[2:5]) == 100.0
         m_cdr, f = float(r[5]), float(r[6])
         assert (0.0 <= m_cdr <= 1.0 or m_cdr != m_cdr) and 0.0 <= f <= 1.0
+
+
+_TRAINING = Path(__file__).resolve().parents[1] / "training"
+TRAINING_CONFIGS = sorted([*_TRAINING.glob("*.yaml"), *_TRAINING.glob("probes/*.yaml")])
+
+
+@pytest.mark.parametrize("path", TRAINING_CONFIGS, ids=lambda p: p.stem)
+def test_every_training_config_loads(path):
+    from crowdbench.training.train import load_config, training_scenario
+
+    cfg = load_config(path)
+    assert cfg.name and training_scenario(cfg).name in ("low_density", "high_density")
