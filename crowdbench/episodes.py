@@ -170,10 +170,11 @@ def build_sim(scenario: Scenario, choice: PlannerChoice, watch: Watch = pool.wat
         with watch():
             planner = choice.build()
             planner.sensing()
+            training, training_run = planner.provenance()
             identity = {
                 "planner_params": planner.params_dict(),
-                "training": getattr(planner, "training_scenario", None),
-                "training_run": getattr(planner, "training_run", None),
+                "training": training,
+                "training_run": training_run,
             }
             json.dumps(identity)  # records are JSON: fail here, not in the parent's write
     except BaseException as exc:  # noqa: BLE001 - any failure of plugin code is the planner's

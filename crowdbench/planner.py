@@ -85,6 +85,15 @@ class Planner(ABC):
         """The planner's parameters: name, type, default, unit and doc of each."""
         return describe(cls.Params)
 
+    def provenance(self) -> tuple[str | None, dict[str, Any] | None]:
+        """What a learned planner was trained on: ``(suite name, run details)``, or ``None``s.
+
+        The suite names the leaderboard group a row joins ("Trained on"); the run details
+        (model, steps, warm start, ...) are plain JSON values that tell two checkpoints
+        apart. A planner that learned nothing returns ``(None, None)``, the default.
+        """
+        return None, None
+
     def params_dict(self) -> dict[str, Any]:
         """The parameters this planner was built with, as plain values."""
         return to_dict(self.params)

@@ -223,8 +223,8 @@ class HugeVelocity(Planner):
 class Learned(Planner):
     """Says it was trained (as a learned planner does); dies where :class:`Segfaults` does."""
 
-    training_scenario = "low_density"
-    training_run = {"model": "tiny", "steps": 1000}
+    def provenance(self):
+        return "low_density", {"model": "tiny", "steps": 1000}
 
     def reset(self, n_agents: int, dt: float) -> None:
         super().reset(n_agents, dt)

@@ -282,3 +282,13 @@ def test_shipped_checkpoint_meets_its_budget_and_reaches_goals(path, tmp_path):
     )
     outcomes = [r["outcome"] for r in read_results(results)]
     assert outcomes.count("success") >= least, outcomes
+
+
+def test_provenance_is_the_declared_hook():
+    from planners.linear import Linear
+
+    assert Linear().provenance() == (None, None)  # the base class: nothing learned
+    policy = make_planner("intention_gru", density="low")
+    suite, run = policy.provenance()
+    assert suite == "low_density" and run is policy.training_run
+    assert run["model"] == "cpu" and run["steps"] >= 10_000_000

@@ -83,6 +83,10 @@ class IntentionGRU(Planner):
         self.hidden = torch.zeros(0, self.policy.cfg.gru_hidden)
         self._generator = torch.Generator().manual_seed(p.seed)
 
+    def provenance(self) -> tuple[str | None, dict[str, Any] | None]:
+        """The suite the checkpoint was trained on, and its model, steps and warm start."""
+        return self.training_scenario, self.training_run
+
     def trained_on_current_suite(self) -> bool:
         """Whether the checkpoint was trained on the training suite as it is defined now.
 
