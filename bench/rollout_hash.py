@@ -110,9 +110,11 @@ def vec_env_hash(suite: str) -> str:
     """The training VecEnv under seeded random actions: tensors, rewards, dones, time-outs."""
     import torch
 
+    from crowdbench.training.learner import learner_of
     from crowdbench.training.vec_env import CrowdVecEnv
 
-    env = CrowdVecEnv(suite, VEC_WORLDS, seed=1000)
+    inputs = learner_of("intention_gru").inputs  # what `crowdbench train` trains it with
+    env = CrowdVecEnv(suite, VEC_WORLDS, seed=1000, inputs=inputs)
     gen = torch.Generator().manual_seed(ACTION_SEED)
     h = hashlib.sha256()
 

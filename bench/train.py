@@ -105,9 +105,10 @@ def measure(
 
 def profile_env(scenario: str, num_envs: int, steps: int = 60) -> str:
     """cProfile of the env alone stepping with zero actions; top functions by own time."""
+    from crowdbench.training.learner import learner_of
     from crowdbench.training.vec_env import CrowdVecEnv
 
-    env = CrowdVecEnv(scenario, num_envs, seed=1000)
+    env = CrowdVecEnv(scenario, num_envs, seed=1000, inputs=learner_of("intention_gru").inputs)
     actions = torch.zeros(num_envs, 2)
     for _ in range(5):
         env.step(actions)

@@ -57,6 +57,9 @@ class Planner(ABC):
     """
 
     Params: ClassVar[type] = NoParams
+    learner: ClassVar[str | None] = None
+    """A trainable planner's :class:`crowdbench.training.learner.Learner`, as
+    ``"module:attribute"`` (imported only by ``crowdbench train``); ``None``: not trainable."""
 
     def __init__(self, **params: Any) -> None:
         source = f"planner {type(self).__name__}"

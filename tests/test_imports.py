@@ -94,3 +94,16 @@ def test_no_import_cycle_among_the_project_modules():
     graph = import_graph()
     assert "crowdbench.runner" in graph and graph["crowdbench.ray_backend"]
     assert cycles(graph) == []
+
+
+def test_the_core_imports_no_plugin():
+    """``crowdbench`` works without ``planners``: a plugin the core cannot live without is none.
+
+    The built-in planners are found through entry points (``crowdbench.planners``) and the
+    trainable one's model through its ``learner`` attribute, both by name at run time.
+    """
+    graph = import_graph()
+    assert "planners.intention_gru.training" in graph  # the walk sees the plugins
+    core = {m: deps for m, deps in graph.items() if m.split(".")[0] == "crowdbench"}
+    uses = {m: sorted(d for d in deps if d.split(".")[0] == "planners") for m, deps in core.items()}
+    assert {m: d for m, d in uses.items() if d} == {}

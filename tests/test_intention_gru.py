@@ -98,7 +98,7 @@ def test_output_does_not_depend_on_slot_count():
 
 def test_update_path_matches_rollout_path():
     """rsl-rl's padded trajectories give the features the step-by-step rollout gave."""
-    from crowdbench.training.rsl import IntentionGRUModel
+    from planners.intention_gru.training import IntentionGRUModel
 
     torch.manual_seed(1)
     t_len, n, k = 6, 3, 4

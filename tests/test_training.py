@@ -358,3 +358,28 @@ def test_every_training_config_loads(path):
 
     cfg = load_config(path)
     assert cfg.name and training_scenario(cfg).name in ("low_density", "high_density")
+
+
+def test_a_planner_without_a_learner_cannot_be_trained():
+    from crowdbench.training.learner import learner_of
+
+    with pytest.raises(ConfigError, match="'orca' cannot be trained"):
+        learner_of("orca")
+    with pytest.raises(ConfigError, match="planner:"):
+        learner_of("no_such_planner")
+    assert learner_of("intention_gru_traj") is learner_of("intention_gru")
+
+
+def test_without_a_learner_the_vecenv_emits_every_observation_array():
+    from planners.intention_gru.model import policy_inputs
+
+    raw = CrowdVecEnv("high_density", num_envs=2, seed=3)
+    adapted = CrowdVecEnv("high_density", num_envs=2, seed=3, inputs=policy_inputs)
+    obs = raw.get_observations()
+    k = raw.max_neighbors
+    assert {"position", "goal", "velocity", "neighbor_position", "neighbor_mask"} <= set(obs.keys())
+    assert obs["neighbor_position"].shape == (2, k, 2)
+    assert all(obs[key].dtype == torch.float32 for key in obs.keys())
+    got = adapted.get_observations()
+    assert list(got.keys()) == ["robot", "neighbor_position", "neighbor_velocity", "neighbor_mask"]
+    torch.testing.assert_close(got["neighbor_position"], obs["neighbor_position"])

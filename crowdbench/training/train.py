@@ -1,8 +1,10 @@
-"""``train(config, out)``: PPO training of an IntentionGRU policy from a YAML config.
+"""``train(config, out)``: PPO training of a learned planner's policy from a YAML config.
 
-A config (``training/*.yaml``) names the scenario, the model size, reward overrides, the PPO
-hyperparameters (docs/definitions.md §6's by default) and the budget; every key is declared in
-:class:`TrainConfig` / :class:`PPOConfig`, and an unknown key is an error naming the file.
+A config (``training/*.yaml``) names the planner (whose
+:class:`crowdbench.training.learner.Learner` gives the model), the scenario, the model size,
+reward overrides, the PPO hyperparameters (docs/definitions.md §6's by default) and the
+budget; every key is declared in :class:`TrainConfig` / :class:`PPOConfig`, and an unknown key
+is an error naming the file.
 
 A run folder ``OUT`` holds:
 
@@ -50,9 +52,9 @@ import yaml
 
 from crowdbench.config import FILE_NAME, ConfigError, build, param, to_dict
 from crowdbench.scenario import Scenario, resolve_scenario
+from crowdbench.training.learner import Learner, learner_of
 from crowdbench.training.rsl import CrowdRunner, read_checkpoint
 from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
-from planners.intention_gru.model import INPUT_KEYS, load_model_config, save_policy
 
 CHECKPOINT = Path("checkpoints") / "last.pt"
 PROGRESS = "progress.jsonl"
@@ -87,12 +89,14 @@ class PPOConfig:
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
-    """One training run of an IntentionGRU policy (``training/*.yaml``)."""
+    """One training run of a learned planner's policy (``training/*.yaml``)."""
 
     name: str = param(
         doc="run name: the exported checkpoint is NAME.pt (a plain file name)", pattern=FILE_NAME
     )
-    planner: str = param("intention_gru", doc="registered planner the checkpoint is for")
+    planner: str = param(
+        "intention_gru", doc="registered trainable planner (it names a Learner) the run is for"
+    )
     scenario: str = param("high_density", doc="training suite: shipped name or YAML path")
     model: str | dict[str, Any] = param(
         "cpu", doc="model size: cpu | published | a YAML path | a mapping of sizes"
@@ -158,7 +162,9 @@ def training_scenario(cfg: TrainConfig) -> Scenario:
 def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
     """The rsl-rl runner config of a training config."""
     p = cfg.ppo
-    model = to_dict(load_model_config(cfg.model))
+    learner = learner_of(cfg.planner)
+    model = to_dict(learner.model_config(cfg.model))
+    keys = list(learner.input_keys)
     optimizer_cfg: dict[str, Any] = {"eps": p.optimizer_eps}
     if p.optimizer == "rmsprop":
         optimizer_cfg["alpha"] = p.rmsprop_alpha
@@ -170,7 +176,7 @@ def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
         "run_name": cfg.name,
         "logger": "tensorboard",
         "check_for_nan": True,
-        "obs_groups": {"actor": list(INPUT_KEYS), "critic": list(INPUT_KEYS)},
+        "obs_groups": {"actor": keys, "critic": list(keys)},
         "algorithm": {
             "class_name": "crowdbench.training.rsl:CrowdPPO",
             "optimizer": p.optimizer,
@@ -189,20 +195,7 @@ def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
             "schedule": p.schedule,
             "desired_kl": p.desired_kl,
         },
-        "actor": {
-            "class_name": "crowdbench.training.rsl:IntentionGRUModel",
-            "model": model,
-            "distribution_cfg": {
-                "class_name": "rsl_rl.modules.distribution:GaussianDistribution",
-                "init_std": model["init_std"],
-                "std_type": "log",
-            },
-        },
-        "critic": {
-            "class_name": "crowdbench.training.rsl:IntentionGRUModel",
-            "model": model,
-            "share_trunk": cfg.share_trunk,
-        },
+        **learner.rsl_models(model, cfg.share_trunk),
     }
 
 
@@ -213,7 +206,14 @@ def make_runner(
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)
-    env = CrowdVecEnv(training_scenario(cfg), cfg.num_envs, seed=cfg.env_seed, device=device)
+    learner: Learner = learner_of(cfg.planner)
+    env = CrowdVecEnv(
+        training_scenario(cfg),
+        cfg.num_envs,
+        seed=cfg.env_seed,
+        device=device,
+        inputs=learner.inputs,
+    )
     if cfg.num_envs % cfg.ppo.num_mini_batches:
         raise ConfigError(
             f"num_envs {cfg.num_envs} is not a multiple of ppo.num_mini_batches "
@@ -471,6 +471,7 @@ def export_run(
     if exported_from is not None:
         meta["exported_from"] = exported_from
     actor = runner.alg.get_policy()
+    save_policy = learner_of(cfg.planner).save_policy
     path = save_policy(actor.to_policy(), out / f"{cfg.name}.pt", meta)  # type: ignore[operator]
     info = {
         **meta,

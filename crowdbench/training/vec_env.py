@@ -15,12 +15,13 @@ reproducible and no two worlds play the same scene. Finished worlds restart insi
 :meth:`CrowdVecEnv.step`; the observation returned for them is the first one of their next
 episode.
 
-Observations (a ``TensorDict`` of batch size ``[B]``, groups named by
-:data:`planners.intention_gru.model.INPUT_KEYS`): ``robot`` ``(B, 9)`` (see
-:func:`planners.intention_gru.model.robot_features`), ``neighbor_position`` and
-``neighbor_velocity`` ``(B, K, 2)`` (m, m/s), ``neighbor_mask`` ``(B, K)``. ``K`` is the robot's
-``max_neighbors``, capped at the number of other agents of the scene (more slots would always
-be empty). Actions: desired velocities ``(B, 2)`` in m/s; they arrive unclipped from rsl-rl,
+Observations (a ``TensorDict`` of batch size ``[B]``): the groups the learner's ``inputs``
+adapter makes from the robots' observations (:class:`crowdbench.training.learner.Learner`;
+IntentionGRU's are ``robot`` ``(B, 9)``, ``neighbor_position`` and ``neighbor_velocity``
+``(B, K, 2)`` (m, m/s), ``neighbor_mask`` ``(B, K)``), or without an adapter every observation
+array as a float32 group (:func:`crowdbench.training.learner.observation_groups`). ``K`` is the
+robot's ``max_neighbors``, capped at the number of other agents of the scene (more slots would
+always be empty). Actions: desired velocities ``(B, 2)`` in m/s; they arrive unclipped from rsl-rl,
 non-finite values become 0, and CrowdSim clips the speed to the robot's ``v_max``, exactly as
 for the PettingZoo env.
 
@@ -43,7 +44,7 @@ from tensordict import TensorDict
 
 from crowdbench.scenario import Scenario, resolve_scenario
 from crowdbench.sim import CrowdSim, observe_many, step_many
-from planners.intention_gru.model import INPUT_KEYS, policy_inputs
+from crowdbench.training.learner import Inputs, observation_groups
 
 ROBOT = 0  # the learner drives robot 0 of every world
 _ROBOT_ROWS = np.array([ROBOT])
@@ -72,6 +73,7 @@ class CrowdVecEnv(VecEnv):
         seed: int = 0,
         device: str = "cpu",
         max_neighbors: int | None = None,
+        inputs: Inputs | None = None,
     ) -> None:
         """Build the worlds and start world ``b`` on episode ``b`` of ``seed``.
 
@@ -81,6 +83,7 @@ class CrowdVecEnv(VecEnv):
             seed: the seed ``s`` whose episodes the worlds play.
             device: torch device of the observations.
             max_neighbors: neighbour slots ``K`` (default: the robot's, capped as above).
+            inputs: the learner's observation adapter (default: every observation array).
         """
         spec = resolve_scenario(scenario)
         if num_envs < 1:
@@ -90,6 +93,7 @@ class CrowdVecEnv(VecEnv):
         self.num_actions = 2
         self.device = device
         self.seed = int(seed)
+        self.inputs: Inputs = observation_groups if inputs is None else inputs
         self.sims = [CrowdSim(spec, controlled=[ROBOT]) for _ in range(num_envs)]
         first = self.sims[0]
         self.max_episode_length = first.max_steps
@@ -210,9 +214,9 @@ class CrowdVecEnv(VecEnv):
         t0 = time.perf_counter()
         robot = observe_many(self.sims, _ROBOT_ROWS, self.max_neighbors, 0)
         t1 = time.perf_counter()
-        inputs = policy_inputs(robot, self.max_neighbors)
+        groups = self.inputs(robot, self.max_neighbors)
         out = TensorDict(
-            {k: torch.from_numpy(inputs[k]) for k in INPUT_KEYS},
+            {k: torch.from_numpy(v) for k, v in groups.items()},
             batch_size=[self.num_envs],
             device=self.device,
         )

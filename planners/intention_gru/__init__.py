@@ -56,6 +56,7 @@ class IntentionGRU(Planner):
 
     Params = IntentionGRUParams
     checkpoint_stem: ClassVar[str] = "intention_gru"
+    learner: ClassVar[str | None] = "planners.intention_gru.training:LEARNER"
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
