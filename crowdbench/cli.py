@@ -226,7 +226,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_leaderboard(args: argparse.Namespace) -> int:
     from crowdbench import leaderboard
-    from crowdbench.runner import out_folder
+    from crowdbench.outputs import out_folder
 
     out_folder(args.out)  # before any work: a bad --out is the first thing to hear of
 
@@ -303,7 +303,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from crowdbench.runner import verify
+    from crowdbench.verify import verify
 
     checked, problems, code = verify(
         args.results, sample=args.sample, rng_seed=args.seed, allow_import=args.allow_import
@@ -344,7 +344,7 @@ COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``crowdbench`` command; returns the exit code."""
-    from crowdbench.runner import ResultsError
+    from crowdbench.results import ResultsError
 
     try:
         args = _parser().parse_args(argv)

@@ -4,9 +4,11 @@
 :func:`episode_record` plays episode ``k`` of seed ``s`` and returns one record a robot, and
 :func:`failed_records` stands for an episode whose planner could not run. The suite runner's
 process pool (:mod:`crowdbench.runner`) and the Ray backend (:mod:`crowdbench.ray_backend`)
-both play episodes through these functions, so a record is built in one place; every call
-into planner code runs under a ``watch`` (the pool's watchdog, or a deadline) and whatever
-it raises ends the episode as ``planner_error``.
+both play episodes through these functions, and render's replay plays its episode again
+through :func:`episode_record` too. Every record is made by :func:`robot_record` (with
+:func:`crowdbench.results.new_record`, which owns the format); every call into planner code
+runs under a ``watch`` (the pool's watchdog, or a deadline) and whatever it raises ends the
+episode as ``planner_error``.
 """
 
 from __future__ import annotations
@@ -15,12 +17,9 @@ import contextlib
 import dataclasses
 import json
 import math
-import re
 import signal
-import subprocess
 import threading
 from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
@@ -28,63 +27,15 @@ import numpy as np
 from crowdbench import pool
 from crowdbench.config import ConfigError
 from crowdbench.planner import Planner
+from crowdbench.provenance import code_version as code_version  # where training/ finds it
 from crowdbench.registry import make_planner
+from crowdbench.results import ROUND_DIGITS, ResultRecord, new_record
 from crowdbench.scenario import PlannerRef, Scenario
 from crowdbench.sim import CrowdSim, PlannerError
-from crowdbench.version import __version__
-
-ROUND_DIGITS = 5  # positions and distances are stored to 10 micrometres
-
-FORMAT_VERSION = 1
 
 MAX_WORKER_DEATHS = 2  # an episode whose worker dies this often is recorded as planner_error
 
 PLANNER_TIMEOUT = 30.0  # s: a planner call that takes longer is a planner_error
-
-# the paths of the checkout whose uncommitted changes make a results file "+dirty"
-RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
-
-
-def code_version(root: Path | None = None) -> dict[str, str]:
-    """The package version and, where the code is a git checkout of crowdbench, its commit.
-
-    ``+dirty`` marks uncommitted changes to what makes results: the package, the planners (and
-    their checkpoints), the suites and the pinned dependencies (:data:`RESULT_SOURCES`). Other
-    tracked files (training logs being written, README, tests) do not change an episode. An
-    installed wheel lies in ``site-packages``, whose folder may sit inside some other git
-    repository: only a folder holding crowdbench's own ``pyproject.toml`` is asked.
-    """
-    root = root or Path(__file__).resolve().parent.parent
-    commit = "unknown"
-    if not _is_checkout(root):
-        return {"version": __version__, "commit": commit}
-    try:
-        out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
-        )
-        if out.returncode == 0:
-            commit = out.stdout.strip()
-            dirty = subprocess.run(
-                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--"]
-                + list(RESULT_SOURCES),
-                capture_output=True,
-                text=True,
-                timeout=5,
-            )
-            if dirty.stdout.strip():
-                commit += "+dirty"
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return {"version": __version__, "commit": commit}
-
-
-def _is_checkout(root: Path) -> bool:
-    """Whether ``root`` is crowdbench's source tree: its ``pyproject.toml`` names crowdbench."""
-    try:
-        text = (root / "pyproject.toml").read_text()
-    except OSError:
-        return False
-    return re.search(r'^name\s*=\s*"crowdbench"\s*$', text, re.MULTILINE) is not None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -196,7 +147,7 @@ def episode_record(
     code: dict[str, str] | None = None,
     watch: Watch = pool.watch,
     on_step: Callable[[CrowdSim], None] | None = None,
-) -> list[dict[str, Any]]:
+) -> list[ResultRecord]:
     """Play episode ``k`` of ``seed`` with ``built``'s planner driving the robots.
 
     One record a robot. Every call into planner code runs under ``watch`` (the pool's
@@ -231,27 +182,31 @@ def episode_record(
         reason = cut_reason(str(exc))
     pos = np.stack(positions, axis=1)  # (R, T+1, 2)
     dist = np.stack(distances, axis=1) if distances else np.zeros((n_r, 0))
-    ident = built.identity
     records = []
     for r in range(n_r):
         outcome = sim.robot_outcome[r] if reason is None else "planner_error"
+        assert outcome is not None  # every robot has one once the episode is done
         # a robot's track ends when it is done: it no longer moves
         steps = int(np.sum(~np.isnan(dist[r]))) if reason is None else dist.shape[1]
         records.append(
-            {
-                **record_head(scenario, choice, ident["planner_params"], code, seed, k, r),
-                "training": ident["training"],
-                "training_run": ident["training_run"],
-                "outcome": outcome,
-                "reason": reason,
-                "time": float(sim.robot_time[r]) if reason is None else sim.time,
-                "optimal_time": episode.optimal_time(r),  # its own start and goal (random?)
-                "positions": np.round(pos[r, : steps + 1], ROUND_DIGITS).tolist(),
-                "distances": [
+            robot_record(
+                scenario,
+                choice,
+                built.identity,
+                code,
+                seed,
+                k,
+                r,
+                outcome=outcome,
+                reason=reason,
+                time=float(sim.robot_time[r]) if reason is None else sim.time,
+                optimal_time=episode.optimal_time(r),  # its own start and goal (random?)
+                positions=np.round(pos[r, : steps + 1], ROUND_DIGITS).tolist(),
+                distances=[
                     None if not math.isfinite(d) else round(float(d), ROUND_DIGITS)
                     for d in dist[r, :steps]
                 ],
-            }
+            )
         )
     return records
 
@@ -314,28 +269,54 @@ def deadline(seconds: float | None) -> Iterator[None]:
         signal.signal(signal.SIGALRM, previous)
 
 
-def record_head(
+def robot_record(
     scenario: Scenario,
     choice: PlannerChoice,
-    params: dict[str, Any],
+    identity: dict[str, Any],
     code: dict[str, str] | None,
     seed: int,
     k: int,
     robot: int,
-) -> dict[str, Any]:
-    """The fields that say which episode a record is of, and what made it."""
+    *,
+    outcome: str,
+    reason: str | None,
+    time: float,
+    optimal_time: float,
+    positions: list[list[float]],
+    distances: list[float | None],
+) -> ResultRecord:
+    """Robot ``robot``'s record of episode ``k`` of ``seed``: which episode, what played it.
+
+    ``identity`` is what the planner says it is (:attr:`Built.identity`: its parameters and
+    training); an episode whose planner never reported it has its choice's parameters only.
+    """
+    return new_record(
+        suite=scenario.name,
+        scenario_hash=scenario.digest(),
+        planner=choice.label,
+        planner_name=choice.name,
+        planner_params=identity["planner_params"],
+        code=code or {},
+        seed=seed,
+        episode=k,
+        robot=robot,
+        training=identity.get("training"),
+        training_run=identity.get("training_run"),
+        outcome=outcome,
+        reason=reason,
+        time=time,
+        optimal_time=optimal_time,
+        positions=positions,
+        distances=distances,
+    )
+
+
+def identity_of(record: ResultRecord) -> dict[str, Any]:
+    """What a record says its planner is, as :attr:`Built.identity` holds it."""
     return {
-        "kind": "episode",
-        "format": FORMAT_VERSION,
-        "suite": scenario.name,
-        "scenario_hash": scenario.digest(),
-        "planner": choice.label,
-        "planner_name": choice.name,
-        "planner_params": params,
-        "code": code or {},
-        "seed": seed,
-        "episode": k,
-        "robot": robot,
+        "planner_params": record.get("planner_params"),
+        "training": record["training"],
+        "training_run": record["training_run"],
     }
 
 
@@ -346,8 +327,8 @@ def failed_records(
     code: dict[str, str],
     reason: str,
     identity: dict[str, Any] | None = None,
-) -> list[dict[str, Any]]:
-    """``planner_error`` records of an episode that left no track (see :func:`_execute`).
+) -> list[ResultRecord]:
+    """``planner_error`` records of an episode that left no track.
 
     ``identity`` is what the planner's worker said the planner is (its parameters, training),
     when it got that far; the records then join the planner's others on a leaderboard.
@@ -355,18 +336,20 @@ def failed_records(
     ident = identity or {"planner_params": dict(choice.params)}
     episode = scenario.episode(job.seed, job.episode)  # the robots' ends, drawn or fixed
     return [
-        {
-            **record_head(
-                scenario, choice, ident["planner_params"], code, job.seed, job.episode, r
-            ),
-            "training": ident.get("training"),
-            "training_run": ident.get("training_run"),
-            "outcome": "planner_error",
-            "reason": cut_reason(reason),
-            "time": 0.0,
-            "optimal_time": episode.optimal_time(r),
-            "positions": [episode.positions[r].tolist()],
-            "distances": [],
-        }
+        robot_record(
+            scenario,
+            choice,
+            ident,
+            code,
+            job.seed,
+            job.episode,
+            r,
+            outcome="planner_error",
+            reason=cut_reason(reason),
+            time=0.0,
+            optimal_time=episode.optimal_time(r),
+            positions=[episode.positions[r].tolist()],
+            distances=[],
+        )
         for r in range(scenario.n_robots)
     ]

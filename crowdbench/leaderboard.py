@@ -20,18 +20,14 @@ import io
 import json
 import math
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from crowdbench.metrics import EpisodeRecord, compute_metrics
-from crowdbench.runner import (
-    RESULTS_NAME,
-    ResultsError,
-    load_manifest,
-    out_folder,
-    read_results,
-)
+from crowdbench.outputs import out_folder
+from crowdbench.results import ResultRecord, ResultsError
+from crowdbench.results import collect as collect  # the command reads results from here
 from crowdbench.scoring import Summary, aggregate, score
 
 RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")
@@ -128,32 +124,11 @@ class Board:
     code: list[str]
 
 
-def collect(paths: Sequence[str | Path], warn: Any = None) -> tuple[list[dict], dict[str, Any]]:
-    """Read every results file under ``paths`` (files or folders) and their manifests."""
-    records: list[dict] = []
-    manifest: dict[str, Any] = {}
-    files: list[Path] = []
-    for p in map(Path, paths):
-        if p.is_dir():
-            found = sorted(p.rglob(RESULTS_NAME))
-            if not found:
-                raise ResultsError(f"{p}: no {RESULTS_NAME} below this folder")
-            files.extend(found)
-        elif p.exists():
-            files.append(p)
-        else:
-            raise ResultsError(f"{p}: no such results file or folder")
-    for f in files:
-        records.extend(read_results(f, warn=warn))
-        manifest.update(load_manifest(f.parent))
-    return records, manifest
-
-
 def build_boards(
-    records: Iterable[dict], manifest: dict[str, Any], *, allow_mixed: bool = False
+    records: Iterable[ResultRecord], manifest: dict[str, Any], *, allow_mixed: bool = False
 ) -> list[Board]:
     """Group records by suite and row, compute per-seed metrics and scores, rank the rows."""
-    by_suite: dict[str, list[dict]] = defaultdict(list)
+    by_suite: dict[str, list[ResultRecord]] = defaultdict(list)
     for r in records:
         by_suite[r["suite"]].append(r)
     boards = []
@@ -196,10 +171,9 @@ def _nan_low(x: float) -> float:
     return -math.inf if math.isnan(x) else x
 
 
-def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
-    groups: dict[tuple[str, str | None], dict[int, dict[tuple[int, int], dict]]] = defaultdict(
-        lambda: defaultdict(dict)
-    )
+def _rows(recs: list[ResultRecord], tau_s: float, suite: str) -> list[Row]:
+    groups: dict[tuple[str, str | None], dict[int, dict[tuple[int, int], ResultRecord]]]
+    groups = defaultdict(lambda: defaultdict(dict))
     for r in recs:
         key = (r["planner"], r.get("training"))
         # one record per (episode, robot): a repeated line (a resumed run) is counted once
@@ -221,10 +195,7 @@ def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
             )
         for _seed, eps in sorted(seeds.items()):
             try:
-                episodes = [
-                    EpisodeRecord.from_dict({k: e[k] for k in RECORD_KEYS}, f"{suite}/{planner}")
-                    for e in eps.values()
-                ]
+                episodes = [_scored(e, f"{suite}/{planner}") for e in eps.values()]
             except KeyError as exc:
                 raise ResultsError(f"suite {suite}: {planner}: record lacks {exc}") from None
             n_eps += len(episodes)
@@ -236,6 +207,11 @@ def _rows(recs: list[dict], tau_s: float, suite: str) -> list[Row]:
             Row(planner, training, len(seeds), n_eps, aggregate(per_seed), errors, run or None)
         )
     return rows
+
+
+def _scored(record: Mapping[str, Any], source: str) -> EpisodeRecord:
+    """The scorer's view of a record: the fields :data:`RECORD_KEYS` (KeyError if one lacks)."""
+    return EpisodeRecord.from_dict({k: record[k] for k in RECORD_KEYS}, source)
 
 
 def _best(board: Board, col: Column) -> float | None:

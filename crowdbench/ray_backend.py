@@ -1,12 +1,13 @@
 """Ray backend of the suite runner: a run's episodes as Ray tasks on a cluster.
 
-:func:`execute_ray` keeps the contract of the local process pool (``runner._execute``): it
-yields each episode's records as it finishes and the parent appends them to the one results
-file, so resume and determinism are the local pool's (episode ``k`` of seed ``s`` depends on
-``(s, k)`` alone, docs/definitions.md §2). Every node of the cluster must import the same
-crowdbench and the same planner plugins as the parent; Ray ships no code here. A cluster with token
-authentication needs ``RAY_AUTH_MODE=token`` and its token (``RAY_AUTH_TOKEN``) in the
-environment of the run, as any Ray driver does.
+:func:`execute_ray` keeps the contract of the local process pool
+(:func:`crowdbench.runner.execute_local`): it yields each episode's records as it finishes and
+the parent appends them to the one results file, so resume and determinism are the local
+pool's (episode ``k`` of seed ``s`` depends on ``(s, k)`` alone, docs/definitions.md §2).
+Every node of the cluster must import the same crowdbench and the same planner plugins as the
+parent; Ray ships no code here. A cluster with token authentication needs
+``RAY_AUTH_MODE=token`` and its token (``RAY_AUTH_TOKEN``) in the environment of the run, as
+any Ray driver does.
 
 Each task plays a chunk of up to :data:`CHUNK` episodes of one planner and streams back
 ``(index in chunk, records)`` after each (a Ray streaming generator), so the parent knows which
@@ -51,7 +52,9 @@ import ray.exceptions
 
 from crowdbench import episodes
 from crowdbench.config import ConfigError
-from crowdbench.episodes import MAX_WORKER_DEATHS, Job, PlannerChoice, code_version
+from crowdbench.episodes import MAX_WORKER_DEATHS, Job, PlannerChoice
+from crowdbench.provenance import code_version
+from crowdbench.results import ResultRecord
 from crowdbench.scenario import Scenario, from_dict
 
 CHUNK = 8  # most episodes a task plays: a task costs ~ms to schedule, an episode 10 ms and up
@@ -87,7 +90,7 @@ def _play_chunk(
     code: dict[str, str],
     timeout: float | None,
     chunk: list[Job],
-) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+) -> Iterator[tuple[int, list[ResultRecord]]]:
     """Play ``chunk`` in this worker; yield ``(index in chunk, records)`` after each episode."""
     if timeout and threading.current_thread() is not threading.main_thread():
         raise RuntimeError("crowdbench's planner timeout needs Ray tasks on the main thread")
@@ -116,7 +119,7 @@ def execute_ray(
     jobs: list[Job],
     timeout: float | None,
     address: str | None,
-) -> Iterator[list[dict[str, Any]]]:
+) -> Iterator[list[ResultRecord]]:
     """Play ``jobs`` on a Ray cluster and yield each one's records as it finishes.
 
     Args:
@@ -166,7 +169,7 @@ def _check_reachable(address: str) -> None:
 
 def _stream(
     scenario: Scenario, choices: list[PlannerChoice], jobs: list[Job], timeout: float | None
-) -> Iterator[list[dict[str, Any]]]:
+) -> Iterator[list[ResultRecord]]:
     code = code_version()
     spec = ray.put(scenario.to_dict())
     shared_choices = ray.put(choices)
@@ -226,11 +229,8 @@ def _stream(
                         queue.appendleft([suspect])  # alone, so that its fate is its own
                     continue
                 done.add(i)
-                head = records[0] if records else {}
-                known.setdefault(
-                    chunk[i].planner,
-                    {k: head.get(k) for k in ("planner_params", "training", "training_run")},
-                )
+                if records:
+                    known.setdefault(chunk[i].planner, episodes.identity_of(records[0]))
                 yield records
     finally:
         for gen in live:  # an interrupted run leaves no work behind on the cluster
@@ -238,7 +238,8 @@ def _stream(
                 ray.cancel(gen, force=True)
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A TCP port of 127.0.0.1 that nobody listens on now."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
@@ -298,7 +299,7 @@ def local_cluster(
             is imported: a driver in this process must have them in ``os.environ`` before
             ``import ray``, so it must choose the token first.
     """
-    port = _free_port()
+    port = free_port()
     auth = {"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": token or secrets.token_hex(32)}
     tmp = tempfile.mkdtemp(prefix="cbray")
     out_path = log or Path(tmp) / "ray_start.log"
@@ -312,9 +313,9 @@ def local_cluster(
         "--include-dashboard=false",
         "--disable-usage-stats",
         f"--temp-dir={tmp}",
-        f"--ray-client-server-port={_free_port()}",
-        f"--dashboard-port={_free_port()}",
-        f"--dashboard-agent-listen-port={_free_port()}",
+        f"--ray-client-server-port={free_port()}",
+        f"--dashboard-port={free_port()}",
+        f"--dashboard-agent-listen-port={free_port()}",
     ]
     with open(out_path, "wb") as out:
         proc = subprocess.Popen(

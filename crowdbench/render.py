@@ -41,10 +41,10 @@ from matplotlib.patheffects import withStroke
 
 from crowdbench.charts import plain_text
 from crowdbench.config import ConfigError
-from crowdbench.episodes import ROUND_DIGITS, PlannerChoice, build_sim, episode_record
+from crowdbench.episodes import PlannerChoice, build_sim, episode_record
 from crowdbench.figure_formats import ANIMATION_SUFFIXES, DISC_INTERVAL, STATIC_SUFFIXES
 from crowdbench.metrics import TAU_K, curvature_changes, merge_close_points
-from crowdbench.runner import ResultsError
+from crowdbench.results import ROUND_DIGITS, ResultRecord, ResultsError, collect
 from crowdbench.scenario import Scenario, from_dict
 from crowdbench.sim import CrowdSim
 
@@ -551,8 +551,6 @@ def find_episode(
             planners met different scenario definitions.
         ResultsError: a results file or its scenario manifest is unreadable or missing.
     """
-    from crowdbench.leaderboard import collect
-
     if isinstance(results_paths, (str, Path)):
         results_paths = [results_paths]
     records, manifest = collect(results_paths)
@@ -575,7 +573,7 @@ def find_episode(
             f"no episode {seed}:{k} (seed:episode) of {chosen} in {where} "
             f"(seeds there: {', '.join(map(str, seeds)) or 'none'})"
         )
-    by_planner: dict[str, dict[int, dict[str, Any]]] = {}
+    by_planner: dict[str, dict[int, ResultRecord]] = {}
     for r in mine:  # a repeated line (a resumed run) counts once
         by_planner.setdefault(r["planner"], {})[int(r.get("robot", 0))] = r
     labels = list(planners) if planners else list(by_planner)

@@ -102,9 +102,9 @@ def _bounded(kind: type, lo: float, hi: float) -> Any:
 
 def cmd_render(args: argparse.Namespace) -> int:
     """Run ``crowdbench render``; user errors raise :class:`ConfigError` or ``ResultsError``."""
+    from crowdbench.outputs import out_folder
     from crowdbench.registry import only_registered
     from crowdbench.render import ANIMATION_DPI, FIGURE_DPI, animate_episode, plot_episode
-    from crowdbench.runner import out_folder
 
     if not args.out.strip():
         raise ConfigError("--out: empty path (give FILE.png, .pdf, .svg, .gif or .mp4)")
@@ -162,7 +162,7 @@ def cmd_plot_training(args: argparse.Namespace) -> int:
         raise ConfigError(f"{logdir}: no training log (expected {log})")
     if not read_progress(log):
         raise ConfigError(f"{log}: no iteration logged yet")
-    from crowdbench.runner import out_folder
+    from crowdbench.outputs import out_folder
 
     out = Path(args.out)
     if out.suffix.lower() not in STATIC_SUFFIXES:

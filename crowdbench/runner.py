@@ -11,15 +11,15 @@ Every episode is played in a child process (:mod:`crowdbench.pool`), with one wo
 many: whatever the planner's code does (raise, exit, crash, hang) ends that episode as
 ``planner_error`` with its reason, never the run.
 
-Results files are data: JSON only, never executed nor unpickled, and a ``"pkg.mod:Class"``
-planner they name is imported only when the user names it too (``verify --allow-import``).
+The file's records, their format and the scenario manifest beside it are
+:mod:`crowdbench.results`'s; replaying a file's episodes to check it is
+:mod:`crowdbench.verify`'s.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import fcntl
-import json
 import math
 import os
 import sys
@@ -27,9 +27,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence, Sized
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from crowdbench import pool, registry
+from crowdbench import pool
 from crowdbench.config import ConfigError, build, check_field
 from crowdbench.episodes import (
     MAX_WORKER_DEATHS,
@@ -38,20 +36,35 @@ from crowdbench.episodes import (
     Job,
     PlannerChoice,
     build_sim,
-    code_version,
     episode_record,
     failed_records,
     parse_planner,
 )
+from crowdbench.outputs import out_folder
+from crowdbench.provenance import code_version
 from crowdbench.registry import resolve
+from crowdbench.results import (
+    RESULTS_NAME,
+    ResultRecord,
+    ResultsError,
+    done_keys,
+    read_results,
+    record_lines,
+    truncate_torn_tail,
+    write_manifest,
+)
 from crowdbench.scenario import MAX_SWEEP_SETTINGS as MAX_SETTINGS
-from crowdbench.scenario import ProtocolSpec, Scenario, from_dict
+from crowdbench.scenario import ProtocolSpec, Scenario
 
-RESULTS_NAME = "results.jsonl"
-
-
-class ResultsError(ValueError):
-    """A results file is unreadable, torn beyond the last line, or mixes definitions."""
+__all__ = [  # what scripts import from here: the runner, and the results file it writes
+    "RESULTS_NAME",
+    "ResultsError",
+    "code_version",
+    "parse_planner",
+    "read_results",
+    "run_suite",
+    "suite_planners",
+]
 
 
 def suite_planners(scenario: Scenario) -> list[PlannerChoice]:
@@ -88,7 +101,7 @@ def _worker_setup(
             sys.modules["torch"].set_num_threads(1)
         built: dict[int, Built | str] = {}
 
-        def play(job: Job) -> list[dict[str, Any]] | _Fatal:
+        def play(job: Job) -> list[ResultRecord] | _Fatal:
             choice = choices[job.planner]
             try:
                 if job.planner not in built:
@@ -105,99 +118,6 @@ def _worker_setup(
         return play
 
     return setup
-
-
-def read_results(path: Path, *, warn: Any = None) -> list[dict[str, Any]]:
-    """Every record of a results file; a torn last line is skipped (and reported via ``warn``).
-
-    Raises :class:`ResultsError` for a malformed line anywhere but at the end.
-    """
-    records = []
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise ResultsError(f"{path}: no such results file") from None
-    lines = data.split(b"\n")
-    for n, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            rec = json.loads(line.decode("utf-8"))
-            if not isinstance(rec, dict) or rec.get("kind") != "episode":
-                raise ValueError("not an episode record")
-        except (ValueError, UnicodeDecodeError) as exc:
-            torn = n == len(lines) or (n == len(lines) - 1 and not lines[-1])
-            if torn and not data.endswith(b"\n"):
-                if warn is not None:
-                    warn(f"{path}: line {n}: torn last line (an interrupted write) skipped")
-                continue
-            raise ResultsError(
-                f"{path}: line {n}: not a crowdbench episode record: {exc}"
-            ) from None
-        problem = _malformed(rec)
-        if problem:
-            raise ResultsError(f"{path}: line {n}: malformed episode record: {problem}")
-        records.append(rec)
-    return records
-
-
-_NUMBER = (int, float)
-# what a record must hold, and of which types (bool is refused where an int is due)
-RECORD_TYPES: dict[str, tuple[type, ...]] = {
-    "suite": (str,),
-    "scenario_hash": (str,),
-    "planner": (str,),
-    "seed": (int,),
-    "episode": (int,),
-    "outcome": (str,),
-    "time": _NUMBER,
-    "optimal_time": _NUMBER,
-    "positions": (list,),
-    "distances": (list,),
-}
-OPTIONAL_TYPES: dict[str, tuple[type, ...]] = {
-    "robot": (int,),
-    "planner_name": (str,),
-    "planner_params": (dict,),
-    "training": (str, type(None)),
-    "training_run": (dict, type(None)),
-    "reason": (str, type(None)),
-    "code": (dict,),
-}
-
-
-def _malformed(rec: dict[str, Any]) -> str | None:
-    """What is wrong with a record's fields (a hand-edited file), or None."""
-    for key, types in (*RECORD_TYPES.items(), *OPTIONAL_TYPES.items()):
-        if key not in rec:
-            if key in RECORD_TYPES:
-                return f"no {key!r}"
-            continue
-        value = rec[key]
-        if isinstance(value, bool) or not isinstance(value, types):
-            allowed = " or ".join(t.__name__ for t in types)
-            return f"{key!r} is {type(value).__name__}, expected {allowed}"
-    return None
-
-
-def _truncate_torn_tail(path: Path) -> None:
-    """Drop a torn last line so that appending starts on a fresh line."""
-    if not path.exists():
-        return
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):
-        cut = data.rfind(b"\n") + 1
-        with path.open("r+b") as fh:
-            fh.truncate(cut)
-
-
-def done_keys(records: Iterable[dict[str, Any]], digest: str) -> set[tuple[str, int, int]]:
-    """``(planner label, seed, episode)`` already in the results for scenario ``digest``."""
-    return {
-        (r["planner"], int(r["seed"]), int(r["episode"]))
-        for r in records
-        if r.get("scenario_hash") == digest
-    }
 
 
 def run_suite(
@@ -263,8 +183,8 @@ def run_suite(
         os.close(fd)
         raise ResultsError(f"{path}: another run is writing to this results file") from None
     try:
-        _write_manifest(out, scenario, {c.label: (s0, n_seeds, n_eps) for c in choices})
-        _truncate_torn_tail(path)
+        write_manifest(out, scenario, {c.label: (s0, n_seeds, n_eps) for c in choices})
+        truncate_torn_tail(path)
         have = done_keys(read_results(path), digest)
     except BaseException:
         os.close(fd)
@@ -290,11 +210,12 @@ def run_suite(
         stream = (
             execute(scenario, choices, list(jobs), planner_timeout, address)
             if execute is not None
-            else _execute(scenario, choices, jobs, workers, planner_timeout, close_fds=(fd,))
+            else execute_local(scenario, choices, jobs, workers, planner_timeout, close_fds=(fd,))
         )
         for records in stream:
-            blob = b"".join(json.dumps(r, separators=(",", ":")).encode() + b"\n" for r in records)
-            os.write(fd, blob)  # one write of whole lines: O_APPEND keeps them whole
+            os.write(
+                fd, record_lines(records)
+            )  # one write of whole lines: O_APPEND keeps them whole
             os.fsync(fd)
             bar.update(1)
     finally:
@@ -314,14 +235,14 @@ def _ray_executor() -> Any:
     return execute_ray
 
 
-def _execute(
+def execute_local(
     scenario: Scenario,
     choices: list[PlannerChoice],
     jobs: Iterable[Job],
     workers: int,
     timeout: float | None,
     close_fds: Sequence[int] = (),
-) -> Iterator[list[dict[str, Any]]]:
+) -> Iterator[list[ResultRecord]]:
     """Play ``jobs`` in child processes and yield each one's records as it finishes.
 
     Each episode is played in a child of :mod:`crowdbench.pool`, with one worker as with
@@ -356,35 +277,6 @@ def _execute(
             yield result
 
 
-def _write_manifest(
-    out: Path, scenario: Scenario, planned: dict[str, tuple[int, int, int]] | None = None
-) -> None:
-    """Keep every scenario definition a results file refers to, by hash, beside it.
-
-    With it, the episodes each run asked for: ``planned[label]`` lists the
-    ``(first seed, seeds, episodes)`` grids of the runs of that planner, which ``verify``
-    checks the results for.
-    """
-    path = out / "scenarios.json"
-    known: dict[str, Any] = {}
-    if path.exists():
-        try:
-            known = json.loads(path.read_text())
-            if not isinstance(known, dict):
-                raise ValueError("not a mapping")
-        except (ValueError, UnicodeDecodeError):
-            raise ResultsError(f"{path}: unreadable scenario manifest") from None
-    digest = scenario.digest()
-    grids = known.get(digest, {}).get("planned", {}) if isinstance(known.get(digest), dict) else {}
-    for label, grid in (planned or {}).items():
-        if list(grid) not in grids.setdefault(label, []):
-            grids[label].append(list(grid))
-    known[digest] = {"definition": scenario.to_dict(), "code": code_version(), "planned": grids}
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(known, indent=1, sort_keys=True))
-    os.replace(tmp, path)
-
-
 MAX_EPISODE_STEPS = 1_000_000  # control steps of one episode: time_limit / dt
 MAX_PLANNER_TIMEOUT = 86_400.0  # s
 MAX_WORKERS = 256  # worker processes of a local run
@@ -416,22 +308,6 @@ def check_episode_length(scenario: Scenario) -> None:
         )
 
 
-def out_folder(out: str | Path, source: str = "--out") -> Path:
-    """``out`` as a folder, created with its parents; :class:`ConfigError` if it cannot be."""
-    if not str(out).strip():
-        raise ConfigError(f"{source}: empty path (give a folder)")
-    path = Path(out)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise ConfigError(f"{source} {path}: exists and is not a folder") from None
-    except NotADirectoryError:
-        raise ConfigError(f"{source} {path}: lies under a file, not a folder") from None
-    except OSError as exc:
-        raise ConfigError(f"{source} {path}: cannot create it: {exc.strerror}") from None
-    return path
-
-
 def _progress(total: int, done: int, enabled: bool, desc: str) -> Any:
     from tqdm import tqdm
 
@@ -445,134 +321,3 @@ def _progress(total: int, done: int, enabled: bool, desc: str) -> Any:
         dynamic_ncols=True,
         smoothing=0.05,
     )
-
-
-def load_manifest(folder: Path) -> dict[str, Any]:
-    """The scenario definitions (by hash) written beside a results file."""
-    path = folder / "scenarios.json"
-    if not path.exists():
-        return {}
-    try:
-        known = json.loads(path.read_text())
-    except (ValueError, UnicodeDecodeError):
-        raise ResultsError(f"{path}: unreadable scenario manifest") from None
-    if not isinstance(known, dict) or not all(
-        isinstance(v, dict) and isinstance(v.get("definition"), dict) for v in known.values()
-    ):
-        raise ResultsError(f"{path}: not a scenario manifest (hash -> {{definition: ...}})")
-    return known
-
-
-# every field a score is computed from (metrics.EpisodeRecord), and what names the row
-COMPARED = (
-    "outcome",
-    "time",
-    "optimal_time",
-    "positions",
-    "distances",
-    "reason",
-    "training",
-    "training_run",
-)
-
-
-def verify(
-    path: str | Path,
-    *,
-    sample: int = 20,
-    rng_seed: int = 0,
-    allow_import: Sequence[str] = (),
-) -> tuple[int, list[str], dict[str, str]]:
-    """Check a results file is complete and play a random sample of its episodes again.
-
-    Returns ``(episodes replayed, one line per problem, code version now)``. Problems are a
-    torn last line, an episode missing from a grid a run asked for (kept in
-    ``scenarios.json``) or from the seeds x episodes rectangle the file covers, a robot's
-    record missing or written twice, and a replayed episode whose record differs in any
-    field a score reads (:data:`COMPARED`). The scenario is rebuilt from the definition kept
-    beside the results (by hash), the planner from its recorded name and parameters; a
-    ``"pkg.mod:Class"`` planner that is not registered is imported only if ``allow_import``
-    names it (results are data, not a list of code to run).
-    """
-    path = Path(path)
-    if path.is_dir():
-        path = path / RESULTS_NAME
-    problems: list[str] = []
-    records = read_results(path, warn=problems.append)
-    if not records:
-        raise ResultsError(f"{path}: no episodes to verify")
-    manifest = load_manifest(path.parent)
-    episodes: dict[tuple, dict[int, list[dict]]] = {}
-    for r in records:
-        key = (r["scenario_hash"], r["planner"], r["seed"], r["episode"])
-        episodes.setdefault(key, {}).setdefault(r["robot"], []).append(r)
-    for digest in sorted({k[0] for k in episodes}):
-        if digest not in manifest:
-            raise ResultsError(f"{path}: scenario {digest} is not in scenarios.json beside it")
-    problems += _completeness(episodes, manifest)
-    keys = sorted(episodes, key=str)
-    pick = np.random.default_rng(rng_seed).permutation(len(keys))[: max(1, sample)]
-    groups: dict[tuple[str, str], list[tuple]] = {}
-    for i in sorted(pick):
-        groups.setdefault(keys[i][:2], []).append(keys[i])
-    with registry.only_registered(allow_import):
-        for (digest, label), chosen in groups.items():
-            first = next(iter(episodes[chosen[0]].values()))[0]
-            scenario = from_dict(manifest[digest]["definition"], f"{path} scenario {digest}")
-            choice = PlannerChoice(first["planner_name"], dict(first["planner_params"]))
-            resolve(choice.name)  # refuse an untrusted name here, before any worker starts
-            jobs = [Job(0, int(seed), int(k)) for _, _, seed, k in chosen]
-            again = _execute(scenario, [choice], jobs, 1, PLANNER_TIMEOUT)
-            for new in again:
-                head = new[0]
-                robots = episodes[(digest, label, head["seed"], head["episode"])]
-                for robot, old in sorted(robots.items()):
-                    fresh = new[robot] if 0 <= robot < len(new) else {}
-                    for field in COMPARED:
-                        if old[0].get(field) != fresh.get(field):
-                            problems.append(
-                                f"{label} seed {head['seed']} episode {head['episode']} "
-                                f"robot {robot}: {field} differs"
-                            )
-                            break
-    return len(pick), problems, code_version()
-
-
-def _completeness(
-    episodes: dict[tuple, dict[int, list[dict]]], manifest: dict[str, Any]
-) -> list[str]:
-    """Episodes and robots missing or written twice (see :func:`verify`)."""
-    problems = []
-    by_row: dict[tuple[str, str], set[tuple[int, int]]] = {}
-    for (digest, label, seed, k), robots in episodes.items():
-        by_row.setdefault((digest, label), set()).add((seed, k))
-        n_robots = len(manifest[digest]["definition"].get("robots", [])) or 1
-        for robot, copies in sorted(robots.items()):
-            if len(copies) > 1:
-                problems.append(
-                    f"{label} seed {seed} episode {k} robot {robot}: recorded {len(copies)} times"
-                )
-        missing_robots = sorted(set(range(n_robots)) - set(robots))
-        if missing_robots:
-            problems.append(f"{label} seed {seed} episode {k}: robots {missing_robots} missing")
-    for (digest, label), have in sorted(by_row.items()):
-        grids = manifest[digest].get("planned", {}).get(label)
-        if grids:
-            want = {
-                (s, k) for s0, n_s, n_e in grids for s in range(s0, s0 + n_s) for k in range(n_e)
-            }
-        else:  # an older manifest: the rectangle of seeds x episodes the results span
-            seeds = [s for s, _ in have]
-            want = {
-                (s, k)
-                for s in range(min(seeds), max(seeds) + 1)
-                for k in range(max(k for _, k in have) + 1)
-            }
-        missing = sorted(want - have)
-        if missing:
-            shown = ", ".join(f"{s}:{k}" for s, k in missing[:10])
-            more = f" and {len(missing) - 10} more" if len(missing) > 10 else ""
-            problems.append(
-                f"{label}: {len(missing)} episodes missing (seed:episode {shown}{more})"
-            )
-    return problems

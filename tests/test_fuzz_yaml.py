@@ -152,7 +152,7 @@ def run_arguments(draw):
 def test_mutated_run_arguments_run_or_fail_in_one_line(tmp_path_factory, monkeypatch, argv):
     """``crowdbench run`` with hostile arguments: it starts, or says why in one line, exit 2.
 
-    The episodes themselves are not played (``runner._execute`` is replaced): what is tested
+    The episodes themselves are not played (``runner.execute_local`` is replaced): what is tested
     is everything the command does before, and that nothing lands outside ``--out``.
     """
     from crowdbench import runner
@@ -161,7 +161,7 @@ def test_mutated_run_arguments_run_or_fail_in_one_line(tmp_path_factory, monkeyp
     root = tmp_path_factory.mktemp("cli")
     (root / "FILE").write_text("a file, not a folder")
     monkeypatch.chdir(root)
-    monkeypatch.setattr(runner, "_execute", lambda *args, **kwargs: iter(()))
+    monkeypatch.setattr(runner, "execute_local", lambda *args, **kwargs: iter(()))
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = main(argv)

@@ -9,7 +9,7 @@ import json
 import pytest
 
 from crowdbench import leaderboard as lb
-from crowdbench.runner import ResultsError, _write_manifest
+from crowdbench.results import ResultsError, write_manifest
 from crowdbench.scenario import resolve_scenario
 
 SPEC = resolve_scenario("low_density")
@@ -36,7 +36,7 @@ def _rec(planner, seed, k, outcome, commit="abc", digest=None):
 
 
 def _manifest(tmp_path):
-    _write_manifest(tmp_path, SPEC)
+    write_manifest(tmp_path, SPEC)
     return json.loads((tmp_path / "scenarios.json").read_text())
 
 
@@ -183,7 +183,7 @@ def test_tex_markup_in_names_is_drawn_as_text(tmp_path, capsys):
 
     out = tmp_path / "results"
     out.mkdir()
-    _write_manifest(out, SPEC)
+    write_manifest(out, SPEC)
     name = "$\\undefinedmacro$"
     lines = [json.dumps(dict(_rec(name, 0, k, "success"), suite=name)) for k in range(3)]
     (out / "results.jsonl").write_text("\n".join(lines) + "\n")

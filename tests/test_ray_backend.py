@@ -86,9 +86,9 @@ def test_address_needs_the_ray_backend(capsys):
 
 @needs_ray
 def test_an_address_nobody_listens_on_is_a_one_line_error(tmp_path, capsys):
-    from crowdbench.ray_backend import _free_port
+    from crowdbench.ray_backend import free_port
 
-    address = f"127.0.0.1:{_free_port()}"
+    address = f"127.0.0.1:{free_port()}"
     args = ["run", "low_density", "--planner", "linear", "--episodes", "1", "--out", str(tmp_path)]
     assert main([*args, "--backend", "ray", "--address", address, "--no-progress"]) == 2
     assert f"cannot reach the Ray cluster at {address}" in capsys.readouterr().err

@@ -33,7 +33,8 @@ from crowdbench import charts, render, render_cli
 from crowdbench import leaderboard as lb
 from crowdbench.config import ConfigError
 from crowdbench.registry import make_planner
-from crowdbench.runner import RESULTS_NAME, _write_manifest, run_suite
+from crowdbench.results import RESULTS_NAME, write_manifest
+from crowdbench.runner import run_suite
 from crowdbench.scenario import resolve_scenario
 from crowdbench.sim import CrowdSim
 
@@ -303,7 +304,7 @@ def _rec(planner: str, seed: int, k: int, outcome: str) -> dict:
 
 def _boards(tmp_path: Path) -> list[lb.Board]:
     """Three planners with distinct composites: 1, 0 and 3 collisions in 10 episodes."""
-    _write_manifest(tmp_path, SPEC)
+    write_manifest(tmp_path, SPEC)
     manifest = json.loads((tmp_path / "scenarios.json").read_text())
     recs = [
         _rec(name, 0, k, "collision" if k < n else "success")

@@ -167,7 +167,7 @@ def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):
 
 
 def test_verify_replays_and_catches_a_tampered_record(tmp_path):
-    from crowdbench.runner import verify
+    from crowdbench.verify import verify
 
     path = run_suite(
         SUITE, ["orca_full", "sfm"], tmp_path, seeds=2, episodes=3, workers=1, progress=False
@@ -235,7 +235,7 @@ def test_a_git_repository_that_is_not_crowdbench_gives_no_commit(tmp_path):
 
 
 def _verified(path: Path, lines: list[str]) -> list[str]:
-    from crowdbench.runner import verify
+    from crowdbench.verify import verify
 
     path.write_text("\n".join(lines) + "\n")
     return verify(path, sample=100)[1]
@@ -258,7 +258,7 @@ def test_verify_checks_completeness_and_every_scored_field(tmp_path):
 
 
 def test_verify_reports_a_torn_last_line(tmp_path):
-    from crowdbench.runner import verify
+    from crowdbench.verify import verify
 
     path = run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
     data = path.read_bytes()
