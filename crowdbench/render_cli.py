@@ -1,7 +1,7 @@
 """The ``crowdbench render`` and ``crowdbench plot-training`` commands.
 
-Kept apart from :mod:`crowdbench.render` so that building the command-line parser does not
-import matplotlib: every other command starts faster.
+Kept apart from the drawing modules (:mod:`crowdbench.render`) so that building the
+command-line parser does not import matplotlib: every other command starts faster.
 """
 
 from __future__ import annotations
@@ -102,9 +102,10 @@ def _bounded(kind: type, lo: float, hi: float) -> Any:
 
 def cmd_render(args: argparse.Namespace) -> int:
     """Run ``crowdbench render``; user errors raise :class:`ConfigError` or ``ResultsError``."""
+    from crowdbench.episode_animation import ANIMATION_DPI, animate_episode
+    from crowdbench.episode_figure import FIGURE_DPI, plot_episode
     from crowdbench.outputs import out_folder
     from crowdbench.registry import only_registered
-    from crowdbench.render import ANIMATION_DPI, FIGURE_DPI, animate_episode, plot_episode
 
     if not args.out.strip():
         raise ConfigError("--out: empty path (give FILE.png, .pdf, .svg, .gif or .mp4)")
