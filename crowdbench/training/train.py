@@ -453,7 +453,7 @@ def export_run(
     ``rates`` are the training outcome rates reported as final; ``exported_from`` names the
     training state exported when it is not the end of the run.
     """
-    from crowdbench.episodes import code_version
+    from crowdbench.provenance import code_version
     from crowdbench.training.curves import plot_training
 
     scenario = env.scenario
