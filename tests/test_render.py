@@ -29,7 +29,7 @@ from matplotlib import animation
 from PIL import Image
 
 import crowdbench
-from crowdbench import charts, render, render_cli
+from crowdbench import charts, cli_plot_training, cli_render, render
 from crowdbench import leaderboard as lb
 from crowdbench.config import ConfigError
 from crowdbench.registry import make_planner
@@ -247,8 +247,8 @@ def test_env_frames_use_the_same_drawing(tmp_path):
 def _cli(*argv: str) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="crowdbench")
     sub = parser.add_subparsers(dest="command", required=True)
-    render_cli.add_render_parser(sub)
-    render_cli.add_plot_training_parser(sub)
+    cli_render.add_parser(sub)
+    cli_plot_training.add_parser(sub)
     return parser.parse_args(argv)
 
 
@@ -256,16 +256,16 @@ def test_cli_render(results, tmp_path, capsys):
     out = tmp_path / "fig.png"
     argv = ["render", str(results), "--episode", "0:0", "--planner", "linear", "--out", str(out)]
     args = _cli(*argv)
-    assert render_cli.cmd_render(args) == 0
+    assert cli_render.run(args) == 0
     assert out.exists() and "wrote" in capsys.readouterr().out
     gif = tmp_path / "fig.gif"
     args = _cli(
         "render", str(results / RESULTS_NAME), "--episode", "0:0", "--planner", "linear",
         "--animate", "--dpi", "30", "--out", str(gif),
     )  # fmt: skip
-    assert render_cli.cmd_render(args) == 0 and Image.open(gif).n_frames > 1
+    assert cli_render.run(args) == 0 and Image.open(gif).n_frames > 1
     with pytest.raises(ConfigError, match="animation"):
-        render_cli.cmd_render(_cli("render", str(results), "--episode", "0:0", "--animate",
+        cli_render.run(_cli("render", str(results), "--episode", "0:0", "--animate",
                                "--out", str(out)))  # fmt: skip
     with pytest.raises(SystemExit):
         _cli("render", str(results), "--episode", "0-0", "--out", str(out))
@@ -281,12 +281,10 @@ def test_cli_plot_training(tmp_path):
     ]  # fmt: skip
     (run / "progress.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
     out = tmp_path / "curves.png"
-    assert render_cli.cmd_plot_training(_cli("plot-training", str(run), "--out", str(out))) == 0
+    assert cli_plot_training.run(_cli("plot-training", str(run), "--out", str(out))) == 0
     assert Image.open(out).size[0] > 500
     with pytest.raises(ConfigError, match="no training log"):
-        render_cli.cmd_plot_training(
-            _cli("plot-training", str(tmp_path / "none"), "--out", "x.png")
-        )
+        cli_plot_training.run(_cli("plot-training", str(tmp_path / "none"), "--out", "x.png"))
 
 
 SPEC = resolve_scenario("low_density")
@@ -457,7 +455,7 @@ def test_tex_markup_in_a_planner_label_is_drawn_as_text(results, tmp_path):
     copy = _relabel(results, tmp_path / "tex", planner=name)
     out = tmp_path / "fig.png"
     args = _cli("render", str(copy), "--episode", "0:0", "--out", str(out))
-    assert render_cli.cmd_render(args) == 0 and out.stat().st_size > 0
+    assert cli_render.run(args) == 0 and out.stat().st_size > 0
 
 
 def test_render_and_verify_never_import_a_module_a_results_file_names(results, tmp_path, capsys):

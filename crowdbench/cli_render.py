@@ -1,7 +1,7 @@
-"""The ``crowdbench render`` and ``crowdbench plot-training`` commands.
+"""``crowdbench render``: an episode drawn from results, as a figure or an animation.
 
-Kept apart from the drawing modules (:mod:`crowdbench.render`) so that building the
-command-line parser does not import matplotlib: every other command starts faster.
+Building the parser imports no matplotlib (the drawing modules are imported when the command
+runs), so that every other command starts faster.
 """
 
 from __future__ import annotations
@@ -12,8 +12,9 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+from crowdbench.cli_args import ALLOW_IMPORT_HELP, bounded
 from crowdbench.config import ConfigError
-from crowdbench.figure_formats import ANIMATION_SUFFIXES, DISC_INTERVAL, STATIC_SUFFIXES
+from crowdbench.figure_formats import ANIMATION_SUFFIXES, DISC_INTERVAL
 
 MAX_FPS = 240
 MIN_DPI, MAX_DPI = 10.0, 1200.0
@@ -34,7 +35,7 @@ def _episode_arg(text: str) -> tuple[int, int]:
     return value
 
 
-def add_render_parser(sub: Any) -> argparse.ArgumentParser:
+def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``crowdbench render`` to an ``add_subparsers()`` object and return its parser."""
     p: argparse.ArgumentParser = sub.add_parser(
         "render",
@@ -63,12 +64,12 @@ def add_render_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--animate", action="store_true", help="write an animation (.gif or .mp4)")
     p.add_argument(
         "--fps",
-        type=_bounded(int, 1, MAX_FPS),
+        type=bounded(int, 1, MAX_FPS),
         help=f"animation frames per second, 1 to {MAX_FPS} (default: 2x real time)",
     )
     p.add_argument(
         "--dpi",
-        type=_bounded(float, MIN_DPI, MAX_DPI),
+        type=bounded(float, MIN_DPI, MAX_DPI),
         help=f"resolution in dots per inch, {MIN_DPI:g} to {MAX_DPI:g}",
     )
     p.add_argument("--out", required=True, help="FILE.png|.pdf|.svg, or with --animate .gif|.mp4")
@@ -77,30 +78,12 @@ def add_render_parser(sub: Any) -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="NAME",
-        help="a 'pkg.mod:Class' planner the results name that may be imported (repeatable): "
-        "a name read from a file is never imported otherwise",
+        help=ALLOW_IMPORT_HELP,
     )
     return p
 
 
-def _bounded(kind: type, lo: float, hi: float) -> Any:
-    """An argparse type: a number of ``kind`` in ``[lo, hi]``."""
-
-    def parse(text: str) -> Any:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected {'an integer' if kind is int else 'a number'}, got {text[:40]!r}"
-            ) from None
-        if not lo <= value <= hi:  # False for NaN too
-            raise argparse.ArgumentTypeError(f"expected {lo:g} to {hi:g}, got {text[:40]!r}")
-        return value
-
-    return parse
-
-
-def cmd_render(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Run ``crowdbench render``; user errors raise :class:`ConfigError` or ``ResultsError``."""
     from crowdbench.episode_animation import ANIMATION_DPI, animate_episode
     from crowdbench.episode_figure import FIGURE_DPI, plot_episode
@@ -137,37 +120,4 @@ def cmd_render(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"crowdbench: warning: {w.message}", file=sys.stderr)
     print(f"wrote {path}")
-    return 0
-
-
-def add_plot_training_parser(sub: Any) -> argparse.ArgumentParser:
-    """Add ``crowdbench plot-training`` to an ``add_subparsers()`` object; return its parser."""
-    p: argparse.ArgumentParser = sub.add_parser(
-        "plot-training",
-        help="plot learning curves of a training run",
-        description="Plot mean return, success and collision rates against environment steps "
-        "from a training run folder's progress.jsonl.",
-    )
-    p.add_argument("logdir", help="training run folder (or its progress.jsonl)")
-    p.add_argument("--out", required=True, help="the figure (FILE.png)")
-    return p
-
-
-def cmd_plot_training(args: argparse.Namespace) -> int:
-    """Run ``crowdbench plot-training``; user errors raise :class:`ConfigError`."""
-    from crowdbench.training.curves import plot_training, read_progress
-
-    logdir = Path(args.logdir)
-    log = logdir / "progress.jsonl" if logdir.is_dir() else logdir
-    if not log.is_file():
-        raise ConfigError(f"{logdir}: no training log (expected {log})")
-    if not read_progress(log):
-        raise ConfigError(f"{log}: no iteration logged yet")
-    from crowdbench.outputs import out_folder
-
-    out = Path(args.out)
-    if out.suffix.lower() not in STATIC_SUFFIXES:
-        raise ConfigError(f"--out {out}: learning curves are written as .png, .pdf or .svg")
-    out_folder(out.parent)
-    print(f"wrote {plot_training(logdir, out)}")
     return 0
