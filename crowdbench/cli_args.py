@@ -32,7 +32,7 @@ def protocol_int(field: str) -> Any:
     """An argparse type: an integer within the bounds the suite file's ``protocol.FIELD`` has."""
 
     def parse(text: str) -> int:
-        from crowdbench.scenario import ProtocolSpec
+        from crowdbench.specs import ProtocolSpec
 
         try:
             value = int(text)

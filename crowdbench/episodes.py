@@ -30,8 +30,9 @@ from crowdbench.planner import Planner
 from crowdbench.provenance import code_version as code_version  # where training/ finds it
 from crowdbench.registry import make_planner
 from crowdbench.results import ROUND_DIGITS, ResultRecord, new_record
-from crowdbench.scenario import PlannerRef, Scenario
+from crowdbench.scenario import Scenario
 from crowdbench.sim import CrowdSim, PlannerError
+from crowdbench.specs import PlannerRef
 
 MAX_WORKER_DEATHS = 2  # an episode whose worker dies this often is recorded as planner_error
 

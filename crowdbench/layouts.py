@@ -5,8 +5,8 @@ A layout is the ``layout:`` mapping of a suite file, picked by its ``type`` (the
 :class:`SquareCrossing`, :class:`Corridor`, :class:`Bottleneck` and :class:`ObstacleField`;
 a third-party package adds one by declaring it under the ``crowdbench.layouts`` entry points
 (``my_layout = "my_pkg.layouts:MyLayout"``), read when a suite first names a type that is not
-shipped. Placement by rejection runs in compiled kernels: the training env places a crowd at
-every reset.
+shipped. Placement by rejection runs in the compiled kernels of :mod:`crowdbench.placement`:
+the training env places a crowd at every reset.
 """
 
 from __future__ import annotations
@@ -15,12 +15,19 @@ import dataclasses
 import importlib.metadata
 import math
 from collections.abc import Iterator, Mapping
-from typing import Any, ClassVar
+from typing import ClassVar
 
-import numba as nb
 import numpy as np
 
 from crowdbench.config import ConfigError, param
+from crowdbench.placement import (
+    PLACEMENT_TRIES,
+    crowded_message,
+    draw_on_circle,
+    goal_on_circle,
+    place_by_rejection,
+    place_on_circle,
+)
 
 ZONE_MARGIN = 0.5  # m: start zones keep a 0.3 m human clear of walls and ends, with a gap
 LAYOUT_ENTRY_POINTS = "crowdbench.layouts"
@@ -87,194 +94,13 @@ class Layout:
         raise NotImplementedError
 
 
-PLACEMENT_TRIES = 2000  # draws per human before a layout is declared too crowded
-
-
-@nb.njit(cache=True)
-def _placement_clear(
-    s, g, r, starts, goals, n_placed, radii, fixed, fixed_r, gap, walls
-):  # pragma: no cover - compiled
-    """Whether a human of radius ``r`` may start at ``s`` and head for ``g``.
-
-    Each of ``s`` and ``g`` keeps ``gap`` (m) of free space from the first ``n_placed`` starts
-    (goals) placed before, from every robot start and goal in ``fixed``, and from every wall
-    segment. One compiled pass: a reset places a whole crowd this way, a few tries a human.
-    """
-    for p, placed in ((s, starts), (g, goals)):
-        for j in range(n_placed):
-            if not math.hypot(placed[j, 0] - p[0], placed[j, 1] - p[1]) >= radii[j] + r + gap:
-                return False
-        for j in range(fixed.shape[0]):
-            if not math.hypot(fixed[j, 0] - p[0], fixed[j, 1] - p[1]) >= fixed_r[j] + r + gap:
-                return False
-        for j in range(walls.shape[0]):
-            ax, ay = walls[j, 0], walls[j, 1]
-            ex, ey = walls[j, 2] - ax, walls[j, 3] - ay
-            t = ((p[0] - ax) * ex + (p[1] - ay) * ey) / max(ex * ex + ey * ey, 1e-12)
-            t = min(max(t, 0.0), 1.0)
-            if not math.hypot(p[0] - (ax + t * ex), p[1] - (ay + t * ey)) >= r + gap:
-                return False
-    return True
-
-
-def _rejection(
-    draw: Any,
-    rng: np.random.Generator,
-    radii: np.ndarray,
-    fixed: np.ndarray,
-    fixed_r: np.ndarray,
-    gap: float,
-    what: str,
-    walls: np.ndarray,
-    tries: int = PLACEMENT_TRIES,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Place humans one by one, redrawing any start or goal that comes too close.
-
-    Too close: to a start or goal placed before, to a robot's start or goal, or to a wall.
-    """
-    n = len(radii)
-    starts, goals = np.zeros((n, 2)), np.zeros((n, 2))
-    radii = np.asarray(radii, dtype=float)
-    fixed = np.ascontiguousarray(fixed, dtype=float).reshape(-1, 2)
-    fixed_r = np.asarray(fixed_r, dtype=float)
-    walls = np.ascontiguousarray(walls, dtype=float).reshape(-1, 4)
-    for i in range(n):
-        r = float(radii[i])
-        for _ in range(tries):
-            s, g = draw(rng, i)
-            if _placement_clear(s, g, r, starts, goals, i, radii, fixed, fixed_r, gap, walls):
-                starts[i], goals[i] = s, g
-                break
-        else:
-            raise ConfigError(_crowded(what, i, n, tries))
-    return starts, goals
-
-
-def _crowded(what: str, i: int, n: int, tries: int = PLACEMENT_TRIES) -> str:
-    """The error for a crowd that does not fit: human ``i`` of ``n`` found no place."""
-    return (
-        f"layout {what}: could not place human {i} of {n} without overlap "
-        f"after {tries} tries: too many humans for the space"
-    )
-
-
-@nb.njit(cache=True)
-def _clear_of(p, r, pos, goals, radii, n, skip, fixed, fixed_r, gap):  # pragma: no cover
-    """Whether point ``p`` keeps ``r + r_j + gap`` (m) from every agent's position and goal.
-
-    The agents are the first ``n`` rows of ``pos``/``goals`` (all but row ``skip``; -1:
-    none) and the robot ends ``fixed``, which are positions and goals both: CrowdSim's
-    rejection test (``generate_circle_crossing_human``, ``update_human_goals_randomly``).
-    """
-    for j in range(n):
-        if j == skip:
-            continue
-        d = r + radii[j] + gap
-        if not math.hypot(pos[j, 0] - p[0], pos[j, 1] - p[1]) >= d:
-            return False
-        if not math.hypot(goals[j, 0] - p[0], goals[j, 1] - p[1]) >= d:
-            return False
-    for j in range(fixed.shape[0]):
-        if not math.hypot(fixed[j, 0] - p[0], fixed[j, 1] - p[1]) >= fixed_r[j] + r + gap:
-            return False
-    return True
-
-
-@nb.njit(cache=True)
-def _clear_of_walls(p, r, gap, walls):  # pragma: no cover - compiled
-    """Whether point ``p`` keeps ``r + gap`` (m) from every wall segment."""
-    for j in range(walls.shape[0]):
-        ax, ay = walls[j, 0], walls[j, 1]
-        ex, ey = walls[j, 2] - ax, walls[j, 3] - ay
-        t = ((p[0] - ax) * ex + (p[1] - ay) * ey) / max(ex * ex + ey * ey, 1e-12)
-        t = min(max(t, 0.0), 1.0)
-        if not math.hypot(p[0] - (ax + t * ex), p[1] - (ay + t * ey)) >= r + gap:
-            return False
-    return True
-
-
-@nb.njit(cache=True)
-def _draw_on_circle(
-    rng, radius, lo, hi, r, pos, goals, radii, n, fixed, fixed_r, gap, walls, tries
-):  # pragma: no cover - compiled
-    """One circle-crossing human of radius ``r``: its start, and whether it found a place.
-
-    A start is ``radius (cos a, sin a) + (u1, u2)``, ``a ~ U[0, 2 pi)``, ``u ~ U[lo, hi)``
-    per axis, its goal the antipode; a start is drawn again while it lies too close to one
-    of the first ``n`` humans' positions or goals or to a robot end (:func:`_clear_of`), or
-    it or its goal to a wall. numba's ``Generator`` draws NumPy's numbers from the same state.
-    """
-    s = np.empty(2)
-    g = np.empty(2)
-    for _ in range(tries):
-        a = rng.uniform(0.0, 2 * math.pi)
-        s[0] = radius * math.cos(a)
-        s[1] = radius * math.sin(a)
-        s[0] += rng.uniform(lo, hi)
-        s[1] += rng.uniform(lo, hi)
-        g[0] = -s[0]
-        g[1] = -s[1]
-        if (
-            _clear_of(s, r, pos, goals, radii, n, -1, fixed, fixed_r, gap)
-            and _clear_of_walls(s, r, gap, walls)
-            and _clear_of_walls(g, r, gap, walls)
-        ):
-            return s, True
-    return s, False
-
-
-@nb.njit(cache=True)
-def _place_on_circle(
-    rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls, tries
-):  # pragma: no cover - compiled
-    """A whole crowd, human after human, by :func:`_draw_on_circle`.
-
-    Returns the starts, the goals and the first human that found no clear place in
-    ``tries`` draws (-1: none).
-    """
-    n = radii.shape[0]
-    starts = np.zeros((n, 2))
-    goals = np.zeros((n, 2))
-    for i in range(n):
-        s, ok = _draw_on_circle(
-            rng, radius, lo, hi, radii[i], starts, goals, radii, i, fixed, fixed_r, gap, walls,
-            tries,
-        )  # fmt: skip
-        if not ok:
-            return starts, goals, i
-        starts[i] = s
-        goals[i, 0] = -s[0]
-        goals[i, 1] = -s[1]
-    return starts, goals, -1
-
-
-@nb.njit(cache=True)
-def _goal_on_circle(
-    rng, radius, width, i, pos, goals, radii, fixed, fixed_r, gap, tries
-):  # pragma: no cover - compiled
-    """A new goal for human ``i`` (CrowdSim ``update_human_goals_randomly``).
-
-    ``radius (cos a, sin a) + (u1 - 1/2, u2 - 1/2) width``, ``u ~ U[0, 1)``, drawn again while
-    it lies too close to another human's position or goal or to a robot end. Returns the
-    goal and whether it found a clear one in ``tries`` draws.
-    """
-    g = np.empty(2)
-    for _ in range(tries):
-        a = rng.random() * 2 * math.pi
-        g[0] = radius * math.cos(a) + (rng.random() - 0.5) * width
-        g[1] = radius * math.sin(a) + (rng.random() - 0.5) * width
-        if _clear_of(g, radii[i], pos, goals, radii, pos.shape[0], i, fixed, fixed_r, gap):
-            return g, True
-    return g, False
-
-
 @dataclasses.dataclass(frozen=True)
 class CircleCrossing(Layout):
     """Humans start on a circle (with an offset) and head for the antipodal point.
 
     CrowdSim's holonomic circle crossing (``CrowdSimVarNum``): each start and each
-    respawned human is placed by :func:`_draw_on_circle`; a goal switch draws a point of the
-    circle with CrowdSim's goal noise, clear of the others (:func:`_goal_on_circle`).
+    respawned human is placed by :func:`draw_on_circle`; a goal switch draws a point of the
+    circle with CrowdSim's goal noise, clear of the others (:func:`goal_on_circle`).
     """
 
     kind: ClassVar[str] = "circle_crossing"
@@ -320,11 +146,11 @@ class CircleCrossing(Layout):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Starts on the circle with CrowdSim's offset; goals antipodal.
 
-        The draws and redraws in one compiled call (:func:`_place_on_circle`): the training
+        The draws and redraws in one compiled call (:func:`place_on_circle`): the training
         env places a crowd at every reset.
         """
         n = len(radii)
-        starts, goals, failed = _place_on_circle(
+        starts, goals, failed = place_on_circle(
             rng,
             self.radius,
             *self.start_noise,
@@ -336,7 +162,7 @@ class CircleCrossing(Layout):
             PLACEMENT_TRIES,
         )
         if failed >= 0:
-            raise ConfigError(_crowded(self.kind, failed, n))
+            raise ConfigError(crowded_message(self.kind, failed, n))
         return starts, goals
 
     def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
@@ -344,7 +170,7 @@ class CircleCrossing(Layout):
 
         A human for whom no clear goal turns up in ``PLACEMENT_TRIES`` draws keeps its goal.
         """
-        goal, ok = _goal_on_circle(
+        goal, ok = goal_on_circle(
             rng,
             self.radius,
             self.goal_noise * float(crowd.v_pref[i]),
@@ -367,7 +193,7 @@ class CircleCrossing(Layout):
         Placed as at the start of an episode, clear of every human (the one it replaces
         included, as in CrowdSim) and of the robots' starts and goals.
         """
-        start, ok = _draw_on_circle(
+        start, ok = draw_on_circle(
             rng,
             self.radius,
             *self.start_noise,
@@ -418,7 +244,7 @@ class SquareCrossing(Layout):
             sign = 1.0 if g.random() > 0.5 else -1.0
             return self._side_point(g, sign), self._side_point(g, -sign)
 
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
+        return place_by_rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
     def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
         """A random point in the half the human is not in."""
@@ -455,7 +281,7 @@ class TwoZones(Layout):
             side = 1.0 if i % 2 == 0 else -1.0
             return self._zone_point(g, side), self._zone_point(g, -side)
 
-        return _rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
+        return place_by_rejection(draw, rng, radii, fixed, fixed_r, self.gap, self.kind, walls)
 
     def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
         """A point in the other zone."""

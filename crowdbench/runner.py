@@ -53,8 +53,9 @@ from crowdbench.results import (
     truncate_torn_tail,
     write_manifest,
 )
-from crowdbench.scenario import MAX_SWEEP_SETTINGS as MAX_SETTINGS
-from crowdbench.scenario import ProtocolSpec, Scenario
+from crowdbench.scenario import Scenario
+from crowdbench.specs import MAX_SWEEP_SETTINGS as MAX_SETTINGS
+from crowdbench.specs import ProtocolSpec
 
 __all__ = [  # what scripts import from here: the runner, and the results file it writes
     "RESULTS_NAME",

@@ -2,9 +2,9 @@
 
 A suite file describes one scene family (its layout, robots and crowd), the world's stepping,
 the robot's reward, the scorer's suite parameters and the evaluation protocol. Every key is
-declared once, with its type, unit, default and meaning (here, and the layouts' in
-:mod:`crowdbench.layouts`); ``crowdbench scenarios --help`` and the README's table are generated
-from these declarations.
+declared once, with its type, unit, default and meaning (the top level here, the parts' in
+:mod:`crowdbench.specs`, the layouts' in :mod:`crowdbench.layouts`); ``crowdbench scenarios
+--help`` and the README's table are generated from these declarations.
 
 Episode ``k`` of seed ``s`` is a pure function of ``(s, k)``: the layout draws starts, goals and
 obstacles from ``numpy.random.default_rng(SeedSequence([s, k]))`` and the crowd's runtime
@@ -19,228 +19,57 @@ import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import yaml
 
 from crowdbench.config import ConfigError, build, param, to_dict
-from crowdbench.layouts import LAYOUTS, PLACEMENT_TRIES, CircleCrossing, Layout
+from crowdbench.layouts import LAYOUTS, CircleCrossing, Layout
+from crowdbench.placement import PLACEMENT_TRIES
 from crowdbench.resources import shipped_suites  # the suites, found through importlib.resources
+from crowdbench.specs import (
+    MAX_AGENTS,
+    MAX_COORD,
+    MAX_SWEEP_SETTINGS,
+    FlowSpec,
+    HumanGroup,
+    PlannerRef,
+    PlannerSweep,
+    ProtocolSpec,
+    RandomEnds,
+    RewardSpec,
+    RobotSpec,
+    ScoringSpec,
+    WorldSpec,
+)
+
+__all__ = [  # the suite, and the specs of its parts, where the rest of crowdbench finds them
+    "MAX_AGENTS",
+    "MAX_COORD",
+    "MAX_SWEEP_SETTINGS",
+    "Episode",
+    "FlowSpec",
+    "HumanGroup",
+    "PlannerRef",
+    "PlannerSweep",
+    "ProtocolSpec",
+    "RandomEnds",
+    "RewardSpec",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioError",
+    "ScoringSpec",
+    "WorldSpec",
+    "from_dict",
+    "generate_episode",
+    "load",
+    "resolve_scenario",
+    "robot_ends",
+    "shipped_suites",
+]
 
 ScenarioError = ConfigError
-MAX_AGENTS = 1000  # a suite with more agents than this is refused as a likely typo
-MAX_COORD = 1000.0  # m: coordinates beyond this are refused (float32 observations stay exact)
-MAX_SWEEP_SETTINGS = 10_000  # planner settings a suite's sweeps may expand to
-
-
-@dataclasses.dataclass(frozen=True)
-class PlannerRef:
-    """A planner by name with parameters: ``{name: orca, params: {time_horizon: 2.0}}``."""
-
-    name: str = param(doc="registered planner name or 'package.module:Class'")
-    params: dict[str, Any] = param(factory=dict, doc="keyword parameters of the planner")
-
-
-def _planner_ref(value: str | PlannerRef | None) -> PlannerRef | None:
-    if value is None or isinstance(value, PlannerRef):
-        return value
-    return PlannerRef(name=value)
-
-
-@dataclasses.dataclass(frozen=True)
-class PlannerSweep:
-    """A planner under test, with fixed parameters and a grid to sweep.
-
-    ``{name: orca_full, sweep: {time_horizon: [2, 5, 10]}}`` runs three planners, one per
-    value; several swept keys run every combination. Each becomes a leaderboard row.
-    """
-
-    name: str = param(doc="registered planner name or 'package.module:Class'")
-    params: dict[str, Any] = param(factory=dict, doc="parameters shared by every setting")
-    sweep: dict[str, tuple[Any, ...]] = param(factory=dict, doc="parameter -> values to try")
-
-    def settings(self) -> list[dict[str, Any]]:
-        """Every parameter combination, in grid order (at most :data:`MAX_SWEEP_SETTINGS`)."""
-        n = math.prod(len(values) for values in self.sweep.values())
-        if n > MAX_SWEEP_SETTINGS:
-            # refused before the grid is built: a 10^6-setting grid would take minutes
-            raise ValueError(f"sweep: {n} settings, more than {MAX_SWEEP_SETTINGS}")
-        combos: list[dict[str, Any]] = [dict(self.params)]
-        for key, values in self.sweep.items():
-            if not values:
-                raise ValueError(f"sweep.{key}: give at least one value")
-            combos = [{**c, key: v} for c in combos for v in values]
-        return combos
-
-
-@dataclasses.dataclass(frozen=True)
-class RandomEnds:
-    """A robot start and goal drawn for every episode (CrowdSim's holonomic rule).
-
-    Both are uniform in the square ``[-half_width, half_width]^2``, drawn together again
-    until they are at least ``min_distance`` apart (CrowdSim ``generate_robot_humans``:
-    ``px, py, gx, gy = uniform(-arena_size, arena_size, 4)`` while ``|p - g| < 8``).
-    """
-
-    half_width: float = param(
-        6.0, unit="m", gt=0.0, le=MAX_COORD, doc="half-side of the square (CrowdSim: arena_size 6)"
-    )
-    min_distance: float = param(
-        8.0, unit="m", ge=0.0, le=2 * MAX_COORD, doc="smallest start-goal distance (CrowdSim: 8)"
-    )
-
-    def __post_init__(self) -> None:
-        # the square's diagonal bounds the distance; leave room for a draw to succeed often
-        if self.min_distance >= 2 * math.sqrt(2) * self.half_width * 0.95:
-            raise ValueError(
-                f"min_distance {self.min_distance} m leaves (almost) no start-goal pair in a "
-                f"square of half-width {self.half_width} m"
-            )
-
-
-@dataclasses.dataclass(frozen=True)
-class RobotSpec:
-    """One robot: start, goal, body and sensing (docs/definitions.md sections 1-2)."""
-
-    start: tuple[float, float] = param(
-        (0.0, -4.0), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="start position"
-    )
-    goal: tuple[float, float] = param(
-        (0.0, 4.0), unit="m", ge=-MAX_COORD, le=MAX_COORD, doc="goal position"
-    )
-    random_ends: RandomEnds | None = param(
-        None,
-        doc="if set, start and goal are drawn for every episode instead (CrowdSim: "
-        "{half_width: 6, min_distance: 8}), and start/goal are ignored",
-    )
-    radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
-    v_max: float = param(1.0, unit="m/s", gt=0.0, le=5.0, doc="speed limit")
-    sensing_range: float = param(5.0, unit="m", ge=0.0, le=100.0, doc="humans beyond are masked")
-    max_neighbors: int = param(20, ge=0, le=MAX_AGENTS, doc="sensed humans given, nearest first")
-    max_obstacles: int = param(16, ge=0, le=1000, doc="wall segments given, nearest first")
-    planner: str | PlannerRef | None = param(
-        None, doc="planner that drives it; null: the planner under test / the user"
-    )
-    kinematics: Literal["holonomic", "unicycle"] = param(
-        "holonomic",
-        doc="holonomic: any velocity at once (the default, docs/definitions.md §1); unicycle: "
-        "moves along its heading, which turns at most max_turn_rate",
-    )
-    max_turn_rate: float = param(
-        math.pi, unit="rad/s", gt=0.0, le=100.0, doc="unicycle: largest turn rate"
-    )
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "planner", _planner_ref(self.planner))
-        if math.dist(self.start, self.goal) <= self.radius:
-            raise ValueError("robot start and goal are within one radius of each other")
-
-
-@dataclasses.dataclass(frozen=True)
-class HumanGroup:
-    """A group of humans sharing a planner and a body (docs/definitions.md §2)."""
-
-    count: int = param(5, ge=0, le=MAX_AGENTS, doc="number of humans")
-    radius: float = param(0.3, unit="m", gt=0.0, le=5.0, doc="disc radius")
-    v_pref: float = param(1.0, unit="m/s", gt=0.0, le=5.0, doc="preferred speed, also v_max")
-    radius_range: tuple[float, float] | None = param(
-        None, unit="m", gt=0.0, le=5.0, doc="if set, radius drawn uniformly in [lo, hi]"
-    )
-    v_pref_range: tuple[float, float] | None = param(
-        None, unit="m/s", gt=0.0, le=5.0, doc="if set, v_pref drawn uniformly in [lo, hi]"
-    )
-    planner: str | PlannerRef = param("orca", doc="planner that drives the group")
-    sensing_range: float | None = param(
-        None, unit="m", ge=0.0, le=100.0, doc="null: the planner's own (ORCA: neighbor_dist)"
-    )
-    max_neighbors: int | None = param(None, ge=0, le=MAX_AGENTS, doc="null: the planner's own")
-    max_obstacles: int | None = param(None, ge=0, le=1000, doc="null: the planner's own")
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "planner", _planner_ref(self.planner))
-        for name in ("radius_range", "v_pref_range"):
-            rng = getattr(self, name)
-            if rng is not None and rng[0] > rng[1]:
-                raise ValueError(f"{name}: low {rng[0]} is above high {rng[1]}")
-
-    @property
-    def max_radius(self) -> float:
-        """The largest radius a human of this group can have (m)."""
-        return self.radius_range[1] if self.radius_range else self.radius
-
-
-@dataclasses.dataclass(frozen=True)
-class FlowSpec:
-    """Continuous flow of the crowd (docs/definitions.md §2, CrowdNav++'s setting)."""
-
-    enabled: bool = param(True, doc="humans get new goals instead of stopping")
-    switch_period: float = param(5.0, unit="s", gt=0.0, le=3600.0, doc="how often goals may switch")
-    switch_prob: float = param(0.5, ge=0.0, le=1.0, doc="chance each human switches then")
-    on_arrival: Literal["new_goal", "respawn"] = param(
-        "new_goal",
-        doc="a human that reaches its goal gets a new goal where it stands (new_goal), or is "
-        "replaced by a freshly placed human (respawn: CrowdSim's holonomic rule; "
-        "circle_crossing only)",
-    )
-
-
-@dataclasses.dataclass(frozen=True)
-class WorldSpec:
-    """Stepping of the pymunk world (docs/definitions.md §1)."""
-
-    dt: float = param(0.25, unit="s", ge=1e-3, le=5.0, doc="control step")
-    substeps: int = param(
-        5, ge=1, le=100, doc="physics substeps per control step (wall tunnelling, swept contact)"
-    )
-    time_limit: float = param(50.0, unit="s", gt=0.0, le=3600.0, doc="episode time limit")
-    collision_check: Literal["swept", "step_end"] = param(
-        "swept",
-        doc="swept: contacts and goal arrival over the whole step, every substep's motion "
-        "(crowdbench's rule); step_end: at the end of each step only, as CrowdSim checks "
-        "(for measuring that departure)",
-    )
-    wall_thickness: float = param(0.1, unit="m", gt=0.0, le=10.0, doc="thickness of walls")
-    human_mass: float = param(80.0, unit="kg", gt=0.0, doc="mass of a human body")
-    robot_mass: float = param(80.0, unit="kg", gt=0.0, doc="mass of a robot body")
-
-
-@dataclasses.dataclass(frozen=True)
-class RewardSpec:
-    """The learning robot's reward (docs/definitions.md §5)."""
-
-    collision: float = param(-0.25, doc="reward on collision")
-    goal: float = param(1.0, doc="reward on reaching the goal")
-    discomfort_distance: float = param(0.2, unit="m", ge=0.0, doc="d below which it is penalised")
-    discomfort_offset: float = param(-0.1, doc="penalty at d = 0")
-    discomfort_slope: float = param(0.5, unit="1/m", doc="penalty slope: offset + slope * d")
-    progress: float = param(
-        1.0,
-        unit="1/m",
-        doc="(choice) c of the progress term c (dist_{t-1} - dist_t): 8 over the 8 m run. It "
-        "must outweigh the curvature term that PPO's exploration noise alone triggers "
-        "(measured: -0.08 a step at std 0.9 m/s, -4 an episode): with c = 0.1, _Traj "
-        "learned to end every episode by colliding",
-    )
-    w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
-    curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")
-    curvature_scale: float = param(1.0, doc="lam_c")
-
-
-@dataclasses.dataclass(frozen=True)
-class ScoringSpec:
-    """Suite parameters of the scorer (docs/definitions.md §4)."""
-
-    tau_S: float = param(0.05, gt=0.0, le=1.0, doc="collision-rate scale of F_saf (fraction)")
-
-
-@dataclasses.dataclass(frozen=True)
-class ProtocolSpec:
-    """How many seeds and episodes a full run of the suite takes (docs/definitions.md §2)."""
-
-    seeds: int = param(10, ge=1, le=100_000, doc="number of seeds S")
-    episodes: int = param(500, ge=1, le=10_000_000, doc="episodes per seed E")
-    first_seed: int = param(0, ge=0, doc="seeds are first_seed .. first_seed + S - 1")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -260,8 +260,8 @@ def _crowdsim_placement(rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls):
 
 
 def test_compiled_circle_placement_draws_what_numpy_draws():
-    """``_place_on_circle`` is CrowdSim's placement, number for number."""
-    from crowdbench.layouts import _place_on_circle
+    """``place_on_circle`` is CrowdSim's placement, number for number."""
+    from crowdbench.placement import place_on_circle
 
     radius, lo, hi, gap = 6.0, 0.0, 2.0, 0.25
     fixed = np.array([[0.0, -4.0], [0.0, 4.0]])
@@ -272,7 +272,7 @@ def test_compiled_circle_placement_draws_what_numpy_draws():
         want_rng = np.random.default_rng([7, k])
         want = _crowdsim_placement(want_rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls)
         got_rng = np.random.default_rng([7, k])
-        starts, goals, failed = _place_on_circle(
+        starts, goals, failed = place_on_circle(
             got_rng, radius, lo, hi, radii, fixed, fixed_r, gap, walls, 2000
         )
         assert failed == -1
