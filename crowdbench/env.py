@@ -22,6 +22,7 @@ plays the next episode ``k + 1`` of the same seed; ``options={"episode": k}`` pi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,8 @@ import numpy as np
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
+from crowdbench.kinematics import unicycle_command
+from crowdbench.observation import rows_index
 from crowdbench.planner import Planner
 from crowdbench.scenario import Scenario, resolve_scenario
 from crowdbench.sim import CrowdSim
@@ -95,6 +98,13 @@ class CrowdEnv(ParallelEnv):
             n: self.sim.shapes[self._index[n]].space() for n in self.possible_agents
         }
         self._act_spaces = {n: self._action_box(n) for n in self.possible_agents}
+        self._unicycles = {n for n in self.possible_agents if self._unicycle(n)}
+        # each agent's rows of the stacked observation (crowdbench.observation.take)
+        self._rows = {
+            n: rows_index(self._index[n], shape.max_neighbors, shape.max_obstacles)
+            for n in self.possible_agents
+            for shape in [self.sim.shapes[self._index[n]]]
+        }
         self._seed = 0 if seed is None else int(seed)
         self._episode = -1
         self.agents: list[str] = []
@@ -145,57 +155,44 @@ class CrowdEnv(ParallelEnv):
 
     def _observe(self, names: list[str]) -> dict[str, dict[str, np.ndarray]]:
         """Each agent's own copy of its rows of the stacked observation."""
-        out = {}
-        for n in names:
-            i = self._index[n]
-            shape = self.sim.shapes[i]
-            k, m = shape.max_neighbors, shape.max_obstacles
-            out[n] = {
-                key: (
-                    value[i, :k]
-                    if key.startswith("neighbor_")
-                    else value[i, :m]
-                    if key.startswith("obstacle_")
-                    else value[i]
-                ).copy()
-                for key, value in self._obs.items()
-            }
-        return out
+        obs = self._obs
+        return {
+            n: {key: obs[key][where].copy() for key, where in self._rows[n].items()} for n in names
+        }
 
     def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
         """Apply the controlled agents' desired velocities and step every agent once."""
         if not self.agents:
             raise RuntimeError("step() called on a finished episode: call reset() first")
-        desired = self.sim.planned(self._obs)
+        sim = self.sim
+        desired = sim.planned(self._obs)
         for name in self.agents:
             if name not in actions:
                 raise KeyError(f"no action for live agent {name!r}")
             a = np.asarray(actions[name], dtype=float).reshape(-1)
-            if a.shape != (2,) or not np.all(np.isfinite(a)):
+            if a.shape != (2,) or not (math.isfinite(a[0]) and math.isfinite(a[1])):
                 raise ValueError(
                     f"action of {name!r} must be 2 finite numbers, got {actions[name]!r}"
                 )
             i = self._index[name]
-            if self._unicycle(name):  # (v, omega): forward along the heading after the turn
+            if name in self._unicycles:  # (v, omega): forward along the heading after the turn
                 robot = self.scenario.robots[i]
-                turn = float(np.clip(a[1], -robot.max_turn_rate, robot.max_turn_rate))
-                theta = self.sim.headings[i] + turn * self.sim.dt
-                a = float(np.clip(a[0], 0.0, robot.v_max)) * np.array(
-                    [np.cos(theta), np.sin(theta)]
-                )
+                a = unicycle_command(a, sim.headings[i], robot.max_turn_rate, robot.v_max, sim.dt)
             desired[i] = a
-        res = self.sim.step(desired)
-        self._obs = self.sim.observations()
-        live = list(self.agents)
+        res = sim.step(desired)
+        self._obs = sim.observations()
+        live = self.agents
         rewards, terms, truncs, infos = {}, {}, {}, {}
-        episode_over = self.sim.done
+        episode_over = sim.done
+        now = sim.time
+        n_robots = sim.n_robots
         for name in live:
             i = self._index[name]
-            if i < self.sim.n_robots:
+            if i < n_robots:
                 rewards[name] = float(res.rewards[i])
                 terms[name] = bool(res.terminated[i])
                 truncs[name] = bool(res.truncated and not res.terminated[i])
-                event = self.sim.robot_outcome[i] if (terms[name] or truncs[name]) else None
+                event = sim.robot_outcome[i] if (terms[name] or truncs[name]) else None
                 with_ = [
                     w
                     for w, hit in (
@@ -211,13 +208,13 @@ class CrowdEnv(ParallelEnv):
                     "event": event,
                     "collision_with": with_,
                     "reward_terms": {k: float(v[i]) for k, v in res.reward_terms.items()},
-                    "time": self.sim.time,
+                    "time": now,
                 }
             else:
                 rewards[name] = 0.0
                 terms[name] = False
                 truncs[name] = episode_over
-                infos[name] = {"time": self.sim.time}
+                infos[name] = {"time": now}
         self.agents = [n for n in live if not (terms[n] or truncs[n])]
         observations = self._observe(live)
         if self.render_mode == "human":

@@ -28,8 +28,11 @@ finite bounds so that ``observation_space.contains(obs)`` always holds.
 
 :func:`observe` fills all twelve arrays of a world in one compiled pass (the self-state rows,
 the neighbour and segment searches, the clipping); :func:`observe_batch` does the same for a
-batch of worlds of one layout, world-major, as a batched planner call takes them. Each call
-allocates only its output arrays, which are the caller's to keep.
+batch of worlds of one layout, world-major, as a batched planner call takes them
+(:func:`observe_worlds` is its core, for a caller that holds every argument at its full
+per-world shape already). Each call allocates only its output arrays, which are the caller's
+to keep. :func:`take` is the one way to cut some agents' rows, with fewer neighbour and
+obstacle rows, out of an observation (:func:`rows_index` says which).
 """
 
 from __future__ import annotations
@@ -41,6 +44,10 @@ import numpy as np
 from gymnasium import spaces
 
 SELF_KEYS = ("position", "velocity", "goal", "v_max", "heading", "radius")
+NEIGHBOR_KEYS = ("neighbor_position", "neighbor_velocity", "neighbor_radius", "neighbor_mask")
+OBSTACLE_KEYS = ("obstacle_segments", "obstacle_mask")
+KEYS = SELF_KEYS + NEIGHBOR_KEYS + OBSTACLE_KEYS  # an observation's keys, in its order
+Rows = int | slice | np.ndarray  # one agent, consecutive agents, or agents by index
 Bound = float | np.floating  # a Box bound: a float, or a float32 scalar
 MAX_SPEED_BOUND = 10.0  # m/s: the observation space's velocity bound, far above any v_max
 
@@ -208,9 +215,7 @@ def observe_batch(
     segments = np.broadcast_to(segments, (b, *segments.shape[-2:]))
     if n_segments is None:
         n_segments = np.full(b, segments.shape[1], dtype=np.int64)
-    out = _empty_outputs(b * n, max_neighbors, max_obstacles)
-    e = np.float32(extent)
-    _observe_batch_kernel(
+    return observe_worlds(
         positions,
         np.asarray(velocities),
         np.asarray(goals),
@@ -224,12 +229,89 @@ def observe_batch(
         per_world(active, n_agents, True),
         segments,
         np.asarray(n_segments, dtype=np.int64),
+        max_neighbors,
+        max_obstacles,
+        extent,
+    )
+
+
+def observe_worlds(
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    goals: np.ndarray,
+    v_max: np.ndarray,
+    headings: np.ndarray,
+    radii: np.ndarray,
+    observers: np.ndarray,
+    sensing_range: np.ndarray,
+    sees_robots: np.ndarray,
+    is_robot: np.ndarray,
+    active: np.ndarray,
+    segments: np.ndarray,
+    n_segments: np.ndarray,
+    max_neighbors: int,
+    max_obstacles: int,
+    extent: float,
+) -> dict[str, np.ndarray]:
+    """:func:`observe_batch` with every argument at its full shape: no defaults, no broadcast.
+
+    Args:
+        positions, velocities, goals: ``(B, A, 2)`` (m, m/s).
+        v_max, headings, radii: ``(B, A)`` (m/s, rad, m).
+        observers: ``(N,)`` int64 agent indices.
+        sensing_range: ``(B, N)`` (m).
+        sees_robots: ``(B, N)`` bool.
+        is_robot, active: ``(B, A)`` bool.
+        segments: ``(B, S, 4)`` (m), of which world ``b`` has ``n_segments[b]`` rows.
+        n_segments: ``(B,)`` int64.
+        max_neighbors, max_obstacles: ``K`` and ``M``.
+        extent: half-width of the position bounds used for clipping (m).
+    """
+    out = _empty_outputs(positions.shape[0] * observers.shape[0], max_neighbors, max_obstacles)
+    e = np.float32(extent)
+    _observe_batch_kernel(
+        positions,
+        velocities,
+        goals,
+        v_max,
+        headings,
+        radii,
+        observers,
+        sensing_range,
+        sees_robots,
+        is_robot,
+        active,
+        segments,
+        n_segments,
         e,
         2 * e,
         _V_BOUND,
         *out.values(),
     )
     return out
+
+
+def rows_index(
+    rows: Rows, max_neighbors: int | None, max_obstacles: int | None
+) -> dict[str, tuple]:
+    """Where ``rows`` of an observation lie, with ``K`` neighbour and ``M`` obstacle rows.
+
+    ``take(obs, rows_index(rows, K, M))`` is those agents' observation: views of ``obs`` when
+    ``rows`` is an int or a slice, copies when it is an index array. ``None`` keeps every
+    neighbour (obstacle) row. Made once per group and kept, it costs a step nothing but the
+    indexing.
+    """
+    k = (rows,) if max_neighbors is None else (rows, slice(None, max_neighbors))
+    m = (rows,) if max_obstacles is None else (rows, slice(None, max_obstacles))
+    out: dict[str, tuple] = {key: (rows,) for key in SELF_KEYS}
+    out.update({key: k for key in NEIGHBOR_KEYS})
+    out.update({key: m for key in OBSTACLE_KEYS})
+    return out
+
+
+def take(obs: dict[str, np.ndarray], index: dict[str, tuple]) -> dict[str, np.ndarray]:
+    """The rows of ``obs`` that ``index`` (from :func:`rows_index`) names, key by key."""
+    return {key: obs[key][where] for key, where in index.items()}
 
 
 _V_BOUND = np.float32(MAX_SPEED_BOUND)

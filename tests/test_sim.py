@@ -1,20 +1,14 @@
-"""CrowdSim's batch helpers: a batch of worlds steps exactly as each world alone."""
+"""CrowdBatch and CrowdSim: a batch of worlds steps exactly as each world alone."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from crowdbench.kinematics import TINY32, clip_speed_kernel
 from crowdbench.registry import make_planner
 from crowdbench.scenario import resolve_scenario
-from crowdbench.sim import (
-    _TINY32,
-    CrowdSim,
-    _clip_speed,
-    observe_many,
-    planned_many,
-    step_many,
-)
+from crowdbench.sim import CrowdBatch, CrowdSim, observe_many, planned_many, step_many
 
 
 def make_sims(name: str, n: int, controlled=(), **changes) -> list[CrowdSim]:
@@ -87,6 +81,49 @@ def test_observe_many_and_planned_many_stack_each_world():
         np.testing.assert_array_equal(desired[b], sim.planned(sim.observations()))
 
 
+def test_a_batch_owns_its_worlds_and_planners():
+    spec = resolve_scenario("bottleneck")
+    batch = CrowdBatch(spec, 3, robot_planner=make_planner("orca"))
+    for b in range(3):
+        batch.reset(b, b, 0)
+    alone = make_sims("bottleneck", 3)
+    for t in range(30):
+        got = batch.step(batch.planned())
+        for b, sim in enumerate(alone):
+            want = sim.step(sim.planned(sim.observations()))
+            assert state(batch.sims[b]) == state(sim)
+            assert got.world(b).rewards.tobytes() == want.rewards.tobytes()
+            assert got.world(b).d_wall.tobytes() == want.d_wall.tobytes()
+        for b, (x, y) in enumerate(zip(batch.sims, alone, strict=True)):
+            if x.done:
+                x.reset(b, t + 1)
+                y.reset(b, t + 1)
+    assert CrowdBatch.join(batch.sims) is batch
+    assert all(sim.groups is batch.scene.groups for sim in batch.sims)
+
+
+def test_one_world_of_a_batch_steps_alone_as_it_would_in_its_own_batch():
+    batch, alone = make_sims("high_density", 3), make_sims("high_density", 3)
+    step_many(batch)  # the sims join one batch
+    step_many(alone[1:2])
+    for _ in range(10):
+        sim, other = batch[1], alone[1]
+        sim.step(sim.planned(sim.observations()))
+        other.step(other.planned(other.observations()))
+        assert state(sim) == state(other)
+    assert batch[0].t_step == batch[2].t_step == 1  # its neighbours did not move
+    assert len(batch[1].robot_history) == 12
+
+
+def test_a_world_of_a_batch_joins_no_other():
+    sims = make_sims("high_density", 3)
+    step_many(sims)
+    with pytest.raises(ValueError, match="world of a batch of 3"):
+        step_many(sims[:2])
+    with pytest.raises(ValueError, match="only one world"):
+        step_many([sims[0], sims[0]])
+
+
 def test_a_batch_must_share_one_layout():
     low = CrowdSim(resolve_scenario("low_density"), robot_planner=make_planner("orca"))
     high = CrowdSim(resolve_scenario("high_density"), robot_planner=make_planner("orca"))
@@ -103,13 +140,13 @@ def test_speed_clip_is_the_vectorised_expression(dtype):
     desired = desired.astype(dtype)
     v_max = rng.uniform(0.5, 1.5, (3, 50))
     out = np.empty((3, 50, 2))
-    assert _clip_speed(desired, v_max, _TINY32 if dtype == np.float32 else 1e-12, out)
+    assert clip_speed_kernel(desired, v_max, TINY32 if dtype == np.float32 else 1e-12, out)
     for b in range(3):
         speed = np.linalg.norm(desired[b], axis=1)
         scale = np.minimum(1.0, v_max[b] / np.maximum(speed, 1e-12))
         assert out[b].tobytes() == (desired[b] * scale[:, None]).tobytes()
     desired[1, 7, 0] = np.inf
-    assert not _clip_speed(desired, v_max, 1e-12, out)
+    assert not clip_speed_kernel(desired, v_max, 1e-12, out)
 
 
 def test_step_checks_the_desired_velocities():

@@ -10,7 +10,8 @@ import pytest
 from pymunk._chipmunk import ffi, lib
 
 from crowdbench.scenario import WorldSpec
-from crowdbench.world import COLLISION_SLOP, World, swept_distances
+from crowdbench.swept import swept_distances
+from crowdbench.world import COLLISION_SLOP, World
 
 
 def _crowd_against_wall(speed: float, substeps: int, n: int = 40, steps: int = 40):
@@ -108,7 +109,7 @@ def test_bulk_transfers_match_pymunk_batch():
     import pymunk.batch as pb
     from pymunk.batch import BodyFields
 
-    from crowdbench.world import _BulkBodies
+    from crowdbench.native import BulkBodies
 
     world = World(WorldSpec(), 3, np.array([True, False, False]))
     world.reset(np.array([[0.0, 0.0], [1.0, 0.5], [-2.0, 1.0]]), np.full(3, 0.3), np.zeros((0, 4)))
@@ -118,11 +119,11 @@ def test_bulk_transfers_match_pymunk_batch():
     want = pb.Buffer()
     pb.get_space_bodies(space, fields, want)
     n_native = world._read.records.shape[0]  # every body pymunk.batch visits
-    read = _BulkBodies(world._cp_space, fields, n_native, write=False)
+    read = BulkBodies(world._cp_space, fields, n_native, write=False)
     read()
     read()  # a second read refills the same storage
     np.testing.assert_array_equal(read.records.ravel(), np.frombuffer(want.float_buf()))
-    write = _BulkBodies(world._cp_space, BodyFields.VELOCITY, read.records.shape[0], write=True)
+    write = BulkBodies(world._cp_space, BodyFields.VELOCITY, read.records.shape[0], write=True)
     write.records[:] = np.arange(write.records.size).reshape(write.records.shape)
     write()
     got = pb.Buffer()
@@ -131,7 +132,7 @@ def test_bulk_transfers_match_pymunk_batch():
 
 
 def test_swept_distances_batch_is_swept_distances_world_by_world():
-    from crowdbench.world import swept_distances_batch
+    from crowdbench.swept import swept_distances_batch
 
     rng = np.random.default_rng(0)
     n_b, n_agents, n_sub = 4, 6, 5
@@ -232,13 +233,13 @@ def test_an_episode_does_not_depend_on_the_episodes_before():
     np.testing.assert_array_equal(play(reused, second), fresh)
 
 
-def test_step_worlds_is_each_world_stepped_alone():
+def test_worlds_of_one_body_arrays_step_as_each_world_alone():
     """One compiled call for a batch steps every world as its own ``step`` would.
 
     The worlds differ in walls (so in pymunk's body count: a static body comes with walls),
     in their discs' places and in an inactive agent.
     """
-    from crowdbench.world import step_worlds
+    from crowdbench.world import BodyArrays, step_bodies
 
     n = 8
     rng = np.random.default_rng(3)
@@ -247,28 +248,46 @@ def test_step_worlds_is_each_world_stepped_alone():
     desired = rng.uniform(-1.2, 1.2, (15, 3, n, 2))
     is_robot = np.arange(n) < 1
 
-    def worlds() -> list[World]:
+    def worlds(arrays: BodyArrays | None) -> list[World]:
         out = []
-        for start, wall in zip(starts, walls, strict=True):
-            world = World(WorldSpec(), n, is_robot)
+        for b, (start, wall) in enumerate(zip(starts, walls, strict=True)):
+            world = World(WorldSpec(), n, is_robot, arrays, b if arrays else 0)
             world.reset(start, np.full(n, 0.3), wall)
             out.append(world)
         out[2].deactivate(4)
         return out
 
-    alone = worlds()
+    alone = worlds(None)
     want = np.array([[w.step(d[b]) for b, w in enumerate(alone)] for d in desired])
-    batch = worlds()
-    got = np.array([step_worlds(batch, d) for d in desired])
+    arrays = BodyArrays.zeros(3, n)
+    batch = worlds(arrays)
+    spec = WorldSpec()
+    got = np.array(
+        [step_bodies(arrays, d, spec.dt / spec.substeps, spec.substeps) for d in desired]
+    )
     np.testing.assert_array_equal(got, want)
     for w, v in zip(batch, alone, strict=True):
         np.testing.assert_array_equal(w.positions, v.positions)
         np.testing.assert_array_equal(w.velocities, v.velocities)
-    with pytest.raises(ValueError, match=r"must be \(3, 8, 2\)"):
-        step_worlds(batch, desired[0, :2])
-    with pytest.raises(ValueError, match="share their body count"):
-        bigger = World(WorldSpec(), n + 1, np.zeros(n + 1, dtype=bool))
-        step_worlds([batch[0], bigger], desired[0, :2])
+        np.testing.assert_array_equal(w.segments, v.segments)
+    with pytest.raises(ValueError, match=r"must be \(8, 2\)"):
+        alone[0].step(desired[0, 0, :2])
+
+
+def test_a_world_that_joins_a_batch_plays_on_as_it_would_alone():
+    from crowdbench.world import BodyArrays
+
+    rng = np.random.default_rng(4)
+    start = rng.uniform(-1.5, 1.5, (5, 2))
+    desired = rng.uniform(-1.2, 1.2, (12, 5, 2))
+    a, b = World(WorldSpec(), 5, np.zeros(5, bool)), World(WorldSpec(), 5, np.zeros(5, bool))
+    for w in (a, b):
+        w.reset(start, np.full(5, 0.3), np.array([[-3.0, -1.0, 3.0, -1.0]]))
+        w.step(desired[0])
+    b.move_to(BodyArrays.zeros(2, 5), 1)
+    for d in desired[1:]:
+        np.testing.assert_array_equal(a.step(d), b.step(d))
+    np.testing.assert_array_equal(a.segments, b.segments)
 
 
 def test_a_world_says_it_cannot_be_copied():
