@@ -56,6 +56,9 @@ class Layout:
 
     kind: ClassVar[str] = ""
     can_respawn: ClassVar[bool] = False  # implements :meth:`respawn` (flow.on_arrival)
+    # the kinds a suite's layout.type picks from (config.build reads it from this class's own
+    # attributes): the registry at the end of this module, which plugins extend
+    variants: ClassVar[Mapping[str, type[Layout]]]
 
     def place(
         self,
@@ -469,4 +472,4 @@ class LayoutRegistry(Mapping[str, type[Layout]]):
 
 
 LAYOUTS = LayoutRegistry(SHIPPED_LAYOUTS)
-Layout.variants = LAYOUTS  # type: ignore[attr-defined]  # config.build picks by ``type``
+Layout.variants = LAYOUTS
