@@ -1,13 +1,19 @@
 """Environment throughput: env steps/s of the high-density scene, beside navground.
 
-Run ``python bench/env_step.py`` (about 20 s). The scene is ``high_density``: a pymunk world,
-20 ORCA humans and one robot driven by ``make_planner("orca")``, every agent observed each
-step. Three ways of stepping it are timed:
+Run ``python bench/env_step.py`` (about 20-60 s). The scene is ``high_density``: a pymunk
+world, 20 ORCA humans and one robot driven by ``make_planner("orca")``, every agent observed
+each step. Three ways of stepping it are timed:
 
-* ``single``: one :class:`crowdbench.sim.CrowdSim`, ``observations`` + ``planned`` + ``step``;
-* ``batch``: ``BATCH`` sims stepped by :func:`crowdbench.sim.step_many`, one ORCA call for
-  every human of the batch and one for every robot, as the training VecEnv steps its worlds;
-* ``pettingzoo``: the ``parallel_env`` loop, the robot's action from ORCA on its observation.
+* ``single``: one :class:`crowdbench.sim.CrowdSim` (a :class:`crowdbench.batch.CrowdBatch` of
+  one world), ``observations`` + ``planned`` + ``step``: one observation call, one call per
+  planner group (the robot's, the crowd's), one compiled world step and one compiled pass of
+  events and bookkeeping;
+* ``batch``: a ``CrowdBatch`` of ``BATCH`` worlds stepped by :func:`crowdbench.sim.step_many`,
+  as the training VecEnv steps its worlds: one observation call and one ORCA call per group
+  for the whole batch, every world's arrays already stacked in the batch's own;
+* ``pettingzoo``: the ``parallel_env`` loop over that one-world batch, the robot's action
+  from ORCA on its observation (the env adds the agent names, each agent's own copy of its
+  observation, the action checks and the infos).
 
 navground (``navground.sim``, C++) runs ORCA on the same circle scene: 21 discs of radius 0.3 m
 on a 6 m circle, 1 m/s, neighbours within 10 m (at most 10), 5 s horizons, ``DT`` 0.25 s, each
@@ -32,7 +38,7 @@ import numpy as np
 from crowdbench.env import parallel_env
 from crowdbench.registry import make_planner
 from crowdbench.scenario import resolve_scenario
-from crowdbench.sim import CrowdSim, step_many
+from crowdbench.sim import CrowdBatch, CrowdSim, step_many, worlds_of
 
 SCENARIO = "high_density"
 DT = 0.25  # s: the control step (docs/definitions.md §1)
@@ -93,10 +99,10 @@ def run_single(steps: int) -> _Timer:
 
 
 def run_batch(steps: int) -> _Timer:
-    """``BATCH`` CrowdSims stepped together by ``step_many``, each reset when it ends."""
+    """A ``CrowdBatch`` of ``BATCH`` worlds stepped by ``step_many``, each reset when it ends."""
     spec = resolve_scenario(SCENARIO)
-    planner = make_planner("orca")  # one robot planner for the batch; ORCA is stateless
-    sims = [CrowdSim(spec, robot_planner=planner) for _ in range(BATCH)]
+    batch = CrowdBatch(spec, BATCH, robot_planner=make_planner("orca"))  # ORCA is stateless
+    sims = worlds_of(batch)
     for b, sim in enumerate(sims):
         sim.reset(b, 0)
     timer, episode = _Timer(), [0] * BATCH

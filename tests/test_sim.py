@@ -8,7 +8,15 @@ import pytest
 from crowdbench.kinematics import TINY32, clip_speed_kernel
 from crowdbench.registry import make_planner
 from crowdbench.scenario import resolve_scenario
-from crowdbench.sim import CrowdBatch, CrowdSim, observe_many, planned_many, step_many
+from crowdbench.sim import (
+    CrowdBatch,
+    CrowdSim,
+    join,
+    observe_many,
+    planned_many,
+    step_many,
+    worlds_of,
+)
 
 
 def make_sims(name: str, n: int, controlled=(), **changes) -> list[CrowdSim]:
@@ -84,6 +92,7 @@ def test_observe_many_and_planned_many_stack_each_world():
 def test_a_batch_owns_its_worlds_and_planners():
     spec = resolve_scenario("bottleneck")
     batch = CrowdBatch(spec, 3, robot_planner=make_planner("orca"))
+    sims = worlds_of(batch)
     for b in range(3):
         batch.reset(b, b, 0)
     alone = make_sims("bottleneck", 3)
@@ -91,15 +100,15 @@ def test_a_batch_owns_its_worlds_and_planners():
         got = batch.step(batch.planned())
         for b, sim in enumerate(alone):
             want = sim.step(sim.planned(sim.observations()))
-            assert state(batch.sims[b]) == state(sim)
+            assert state(sims[b]) == state(sim)
             assert got.world(b).rewards.tobytes() == want.rewards.tobytes()
             assert got.world(b).d_wall.tobytes() == want.d_wall.tobytes()
-        for b, (x, y) in enumerate(zip(batch.sims, alone, strict=True)):
+        for b, (x, y) in enumerate(zip(sims, alone, strict=True)):
             if x.done:
                 x.reset(b, t + 1)
                 y.reset(b, t + 1)
-    assert CrowdBatch.join(batch.sims) is batch
-    assert all(sim.groups is batch.scene.groups for sim in batch.sims)
+    assert join(sims) is batch
+    assert all(sim.groups is batch.scene.groups for sim in sims)
 
 
 def test_one_world_of_a_batch_steps_alone_as_it_would_in_its_own_batch():
