@@ -49,7 +49,7 @@ class Replay:
 
     planner: str
     scenario: Scenario
-    records: tuple[dict[str, Any], ...]
+    records: tuple[ResultRecord, ...]
     positions: np.ndarray
     active: np.ndarray
     radii: np.ndarray
@@ -90,7 +90,7 @@ class Replay:
         return min(recorded, len(self.positions) - 1)
 
 
-def replay(records: Sequence[Mapping[str, Any]], definition: Mapping[str, Any]) -> Replay:
+def replay(records: Sequence[ResultRecord], definition: Mapping[str, Any]) -> Replay:
     """Play an episode again from its records (one per robot) and its scenario definition.
 
     Args:
@@ -124,7 +124,7 @@ def replay(records: Sequence[Mapping[str, Any]], definition: Mapping[str, Any]) 
     played = episode_record(built, scenario, choice, seed, k, on_step=keep)
     error = played[0]["reason"] if played[0]["outcome"] == "planner_error" else None
     pos = np.stack(positions)
-    ordered = tuple(sorted((dict(r) for r in records), key=lambda r: int(r.get("robot", 0))))
+    ordered = tuple(sorted((r.copy() for r in records), key=lambda r: int(r.get("robot", 0))))
     deviation = 0.0
     for rec in ordered:
         r = int(rec.get("robot", 0))
