@@ -27,7 +27,6 @@ import numpy as np
 from crowdbench import pool
 from crowdbench.config import ConfigError
 from crowdbench.planner import Planner
-from crowdbench.provenance import code_version as code_version  # where training/ finds it
 from crowdbench.registry import make_planner
 from crowdbench.results import ROUND_DIGITS, ResultRecord, new_record
 from crowdbench.scenario import Scenario
