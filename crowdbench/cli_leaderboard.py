@@ -29,13 +29,14 @@ def run(args: argparse.Namespace) -> int:
     """Run ``crowdbench leaderboard``; user errors raise ``ResultsError`` or ``ConfigError``."""
     from crowdbench import leaderboard
     from crowdbench.outputs import out_folder
+    from crowdbench.results import collect
 
     out_folder(args.out)  # before any work: a bad --out is the first thing to hear of
 
     def warn(msg: str) -> None:
         print(f"crowdbench: warning: {msg}", file=sys.stderr)
 
-    records, manifest = leaderboard.collect(args.results, warn=warn)
+    records, manifest = collect(args.results, warn=warn)
     if not records:
         raise UsageError(f"crowdbench leaderboard: no episodes in {', '.join(args.results)}")
     from crowdbench.charts import leaderboard_charts

@@ -27,7 +27,6 @@ from typing import Any
 from crowdbench.metrics import EpisodeRecord, compute_metrics
 from crowdbench.outputs import out_folder
 from crowdbench.results import ResultRecord, ResultsError
-from crowdbench.results import collect as collect  # the command reads results from here
 from crowdbench.scoring import Summary, aggregate, score
 
 RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")

@@ -173,6 +173,7 @@ def test_workers_die_with_their_parent_and_free_the_results_lock(tmp_path, how):
 
 def test_episodes_whose_worker_dies_keep_the_planner_s_training(tmp_path):
     from crowdbench import leaderboard
+    from crowdbench.results import collect
 
     path = run_suite(
         SUITE, ["faulty:Learned"], tmp_path, seeds=1, episodes=6, workers=2, progress=False
@@ -182,7 +183,7 @@ def test_episodes_whose_worker_dies_keep_the_planner_s_training(tmp_path):
     assert lost and len(lost) < len(recs)
     assert {(r["training"], r["training_run"]["steps"]) for r in recs} == {("low_density", 1000)}
     assert {json.dumps(r["planner_params"]) for r in recs} == {"{}"}
-    records, manifest = leaderboard.collect([tmp_path])
+    records, manifest = collect([tmp_path])
     (board,) = leaderboard.build_boards(records, manifest)
     assert len(board.rows) == 1  # one row, not a crash-only row beside it
 
