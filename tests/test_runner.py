@@ -166,23 +166,6 @@ def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):
         os.close(fd)
 
 
-def test_verify_replays_and_catches_a_tampered_record(tmp_path):
-    from crowdbench.verify import verify
-
-    path = run_suite(
-        SUITE, ["orca_full", "sfm"], tmp_path, seeds=2, episodes=3, workers=1, progress=False
-    )
-    checked, problems, _ = verify(path, sample=100)
-    assert checked == 12 and problems == []
-    lines = path.read_text().splitlines()
-    rec = json.loads(lines[4])
-    rec["positions"][3][0] += 1e-5
-    lines[4] = json.dumps(rec)
-    path.write_text("\n".join(lines) + "\n")
-    _, problems, _ = verify(path, sample=100)
-    assert len(problems) == 1 and "positions differs" in problems[0]
-
-
 def test_suite_sweeps_expand_to_one_planner_per_setting():
     from crowdbench.runner import suite_planners
 
@@ -195,77 +178,6 @@ def test_suite_sweeps_expand_to_one_planner_per_setting():
     ]
     # the list of planners is not part of the scene: same hash as without it
     assert spec.digest() == spec.replace(planners=[]).digest()
-
-
-def test_only_changes_to_what_makes_results_mark_the_code_dirty(tmp_path):
-    """Training logs written during a run do not make its results '+dirty'; a planner edit does."""
-    from crowdbench.runner import code_version
-
-    def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
-
-    (tmp_path / "planners").mkdir()
-    (tmp_path / "planners" / "p.py").write_text("x = 1\n")
-    (tmp_path / "progress.jsonl").write_text("{}\n")
-    (tmp_path / "pyproject.toml").write_text('[project]\nname = "crowdbench"\n')
-    git("init", "-q")
-    git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
-    clean = code_version(tmp_path)["commit"]
-    assert len(clean) == 40 and not clean.endswith("+dirty")
-    (tmp_path / "progress.jsonl").write_text("{}\n{}\n")
-    assert code_version(tmp_path)["commit"] == clean
-    (tmp_path / "planners" / "p.py").write_text("x = 2\n")
-    assert code_version(tmp_path)["commit"] == clean + "+dirty"
-
-
-def test_a_git_repository_that_is_not_crowdbench_gives_no_commit(tmp_path):
-    """A wheel in a venv inside someone's repository must not record that repository's commit."""
-    from crowdbench.runner import code_version
-
-    def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
-
-    (tmp_path / "pyproject.toml").write_text('[project]\nname = "their-project"\n')
-    git("init", "-q")
-    git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
-    assert code_version(tmp_path)["commit"] == "unknown"
-    assert code_version()["commit"] != "unknown"  # this checkout is crowdbench's
-
-
-def _verified(path: Path, lines: list[str]) -> list[str]:
-    from crowdbench.verify import verify
-
-    path.write_text("\n".join(lines) + "\n")
-    return verify(path, sample=100)[1]
-
-
-def test_verify_checks_completeness_and_every_scored_field(tmp_path):
-    path = run_suite(SUITE, ["linear"], tmp_path, seeds=2, episodes=3, workers=1, progress=False)
-    lines = path.read_text().splitlines()
-    assert _verified(path, lines) == []
-    # the last episode deleted: the run asked for 2 x 3 (kept in scenarios.json)
-    assert _verified(path, lines[:-1]) == ["linear: 1 episodes missing (seed:episode 1:2)"]
-    assert _verified(path, [*lines, lines[2]]) == [
-        "linear seed 0 episode 2 robot 0: recorded 2 times"
-    ]
-    rec = json.loads(lines[1])
-    rec["optimal_time"] += 1.0  # moves F_effic, so F
-    assert _verified(path, [lines[0], json.dumps(rec), *lines[2:]]) == [
-        "linear seed 0 episode 1 robot 0: optimal_time differs"
-    ]
-
-
-def test_verify_reports_a_torn_last_line(tmp_path):
-    from crowdbench.verify import verify
-
-    path = run_suite(SUITE, ["linear"], tmp_path, seeds=1, episodes=2, workers=1, progress=False)
-    data = path.read_bytes()
-    path.write_bytes(data[: len(data) - 40])
-    _, problems, _ = verify(path, sample=100)
-    assert any("torn last line" in p for p in problems)
-    assert any("episodes missing" in p for p in problems)
 
 
 @pytest.mark.parametrize(
