@@ -27,66 +27,14 @@ import numpy as np
 from crowdbench import pool
 from crowdbench.config import ConfigError
 from crowdbench.planner import Planner
-from crowdbench.registry import make_planner
+from crowdbench.planner_choice import PlannerChoice
 from crowdbench.results import ROUND_DIGITS, ResultRecord, new_record
 from crowdbench.scenario import Scenario
 from crowdbench.sim import CrowdSim, PlannerError
-from crowdbench.specs import PlannerRef
 
 MAX_WORKER_DEATHS = 2  # an episode whose worker dies this often is recorded as planner_error
 
 PLANNER_TIMEOUT = 30.0  # s: a planner call that takes longer is a planner_error
-
-
-@dataclasses.dataclass(frozen=True)
-class PlannerChoice:
-    """The planner under test: registered name or ``"pkg.mod:Class"``, with parameters."""
-
-    name: str
-    params: dict[str, Any] = dataclasses.field(default_factory=dict)
-
-    @property
-    def label(self) -> str:
-        """Row name in results and leaderboards: the name, plus any parameters given."""
-        if not self.params:
-            return self.name
-        inner = ",".join(f"{k}={v}" for k, v in sorted(self.params.items()))
-        return f"{self.name}({inner})"
-
-    def build(self) -> Planner:
-        """A fresh instance."""
-        return make_planner(self.name, **self.params)
-
-
-def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
-    """``"orca"``, ``"orca:time_horizon=2"`` style strings, or refs, to a :class:`PlannerChoice`.
-
-    Parameters after the first ``"="``-bearing part are ``key=value`` pairs separated by
-    commas, values parsed as YAML scalars (``2`` is an int, ``2.0`` a float, ``true`` a bool).
-    """
-    if isinstance(text, PlannerChoice):
-        return text
-    if isinstance(text, PlannerRef):
-        return PlannerChoice(text.name, dict(text.params))
-    import yaml
-
-    name, params = text, {}
-    if "=" in text:
-        head, _, tail = text.partition("=")
-        name, _, first_key = head.rpartition(":") if ":" in head else ("", "", head)
-        if not name:
-            raise ValueError(f"planner {text!r}: give parameters as NAME:key=value,key=value")
-        pairs = (first_key + "=" + tail).split(",")
-        for pair in pairs:
-            key, sep, value = pair.partition("=")
-            if not sep or not key.strip():
-                raise ValueError(f"planner {text!r}: bad parameter {pair!r} (expected key=value)")
-            try:
-                params[key.strip()] = yaml.safe_load(value)
-            except yaml.YAMLError as exc:
-                problem = getattr(exc, "problem", None) or "invalid YAML"
-                raise ValueError(f"planner {text[:200]!r}: {key.strip()}: {problem}") from None
-    return PlannerChoice(name, params)
 
 
 @dataclasses.dataclass(frozen=True)

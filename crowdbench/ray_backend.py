@@ -52,7 +52,8 @@ import ray.exceptions
 
 from crowdbench import episodes
 from crowdbench.config import ConfigError
-from crowdbench.episodes import MAX_WORKER_DEATHS, Job, PlannerChoice
+from crowdbench.episodes import MAX_WORKER_DEATHS, Job
+from crowdbench.planner_choice import PlannerChoice
 from crowdbench.provenance import code_version
 from crowdbench.results import ResultRecord
 from crowdbench.scenario import Scenario, from_dict

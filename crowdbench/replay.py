@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from crowdbench.config import ConfigError
-from crowdbench.episodes import PlannerChoice, build_sim, episode_record
+from crowdbench.episodes import build_sim, episode_record
+from crowdbench.planner_choice import PlannerChoice
 from crowdbench.results import ROUND_DIGITS, ResultRecord, ResultsError, collect
 from crowdbench.scenario import Scenario, from_dict
 from crowdbench.sim import CrowdSim

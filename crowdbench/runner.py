@@ -34,13 +34,12 @@ from crowdbench.episodes import (
     PLANNER_TIMEOUT,
     Built,
     Job,
-    PlannerChoice,
     build_sim,
     episode_record,
     failed_records,
-    parse_planner,
 )
 from crowdbench.outputs import out_folder
+from crowdbench.planner_choice import PlannerChoice, parse_planner
 from crowdbench.provenance import code_version
 from crowdbench.registry import resolve
 from crowdbench.results import (

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from crowdbench import registry
-from crowdbench.episodes import PLANNER_TIMEOUT, Job, PlannerChoice
+from crowdbench.episodes import PLANNER_TIMEOUT, Job
+from crowdbench.planner_choice import PlannerChoice
 from crowdbench.provenance import code_version
 from crowdbench.registry import resolve
 from crowdbench.results import (
