@@ -36,7 +36,7 @@ from crowdbench.observation import observe_worlds, take
 from crowdbench.planner import Observation, Planner
 from crowdbench.scenario import Episode, Scenario
 from crowdbench.scene import Scene
-from crowdbench.swept import swept_distances_batch
+from crowdbench.swept import swept_batch_kernel
 from crowdbench.world import BodyArrays, World, step_bodies
 
 
@@ -180,14 +180,14 @@ class CrowdBatch:
         sc = self.scene
         n = self.size if worlds is None else worlds.stop - worlds.start
         vel = np.zeros((n, sc.n_agents, 2))
-        for g, index, sel in zip(sc.groups, sc.group_index, sc.selectors, strict=True):
-            if g.planner is None:
-                continue
-            if obs is not None and n == 1:
-                group_obs = take(obs, index)
-            else:
-                group_obs = self.observe(g.rows, g.max_neighbors, g.max_obstacles, worlds)
-            out = call_planner(g.planner, group_obs, g.key)
+        if obs is not None and n == 1:
+            one = vel[0]
+            for planner, g, index, sel in sc.driven:
+                one[sel] = call_planner(planner, take(obs, index), g.key)
+            return vel
+        for planner, g, _, sel in sc.driven:
+            group_obs = self.observe(g.rows, g.max_neighbors, g.max_obstacles, worlds)
+            out = call_planner(planner, group_obs, g.key)
             vel[:, sel] = out.reshape(n, len(g.rows), 2)
         return vel
 
@@ -217,11 +217,10 @@ class CrowdBatch:
             raise ValueError("desired velocities must be finite")
         if sc.unicycles.size:
             turned = unicycle_motion(vel, st.headings, sc.unicycles, sc.turn_step)
-        was_active = ~st.robot_done
         bodies = st.bodies
         traj = step_bodies(bodies, vel, sc.substep, sc.substeps)  # (B, substeps + 1, A, 2)
         # swept: every substep's motion; step_end: the end positions alone (a motion of length 0)
-        d = swept_distances_batch(
+        d = swept_batch_kernel(
             traj if sc.swept else traj[:, [-1, -1]],
             st.radii,
             sc.robot_rows,
@@ -233,8 +232,7 @@ class CrowdBatch:
             st.goals,
         )
         v = bodies.velocities
-        flags, dist_now, arrived, n_arrived, truncated, attention, n_attention = step_events(
-            was_active,
+        events = step_events(
             d,
             st.radii,
             st.goals,
@@ -251,22 +249,22 @@ class CrowdBatch:
             sc.flow_enabled,
             sc.switch_period,
         )
+        flags, dist_now, arrived, world, n_attention = events
         terms = batch_reward_terms(sc.reward, st, d[0], flags[3], flags[4], dist_now)
         st.dist_goal[:] = dist_now
         if sc.unicycles.size:  # a unicycle's heading is its own, whatever contacts do to it
             st.headings[:, sc.unicycles] = turned
         if n_attention:
             first = 0 if worlds is None else worlds.start
-            for b in np.flatnonzero(attention).tolist():
-                self._finish(first + b, flags[:, b], bool(truncated[b]))
-                self._flow(first + b, arrived[b], int(n_arrived[b]))
+            for b in np.flatnonzero(world[2]).tolist():
+                self._finish(first + b, flags[:, b], bool(world[1, b]))
+                self._flow(first + b, arrived[b], bool(world[0, b]))
         return BatchStep(
-            rewards=np.where(was_active, terms["total"], 0.0),
+            rewards=np.where(flags[6], terms["total"], 0.0),
             reward_terms=terms,
             distances=d[:3],
             flags=flags,
-            truncated=truncated,
-            was_active=was_active,
+            truncated=world[1],
         )
 
     def _finish(self, b: int, flags: np.ndarray, truncated: bool) -> None:
@@ -281,13 +279,13 @@ class CrowdBatch:
                 st.robot_time[b, r] = int(st.t_step[b]) * self.scene.dt
                 outcome[r] = "timeout"
 
-    def _flow(self, b: int, arrived: np.ndarray, n_arrived: int) -> None:
+    def _flow(self, b: int, arrived: np.ndarray, any_arrived: bool) -> None:
         """The crowd's continuous flow in world ``b`` (:mod:`crowdbench.flow`)."""
         sc, st = self.scene, self.state
         if not sc.flow_enabled:
             return
         switch = int(st.t_step[b]) % sc.switch_period == 0
-        if not switch and not n_arrived:
+        if not switch and not any_arrived:
             return
         ep, rng, world = self.episodes[b], self.flow_rngs[b], self.worlds[b]
         assert ep is not None and rng is not None

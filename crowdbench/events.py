@@ -52,7 +52,8 @@ class BatchStep:
     """:class:`StepResult` of every world of a batch: ``(B, R)`` arrays, ``truncated`` ``(B,)``.
 
     ``flags`` rows: collision with a human, a wall, a robot, any collision, success,
-    terminated; ``distances`` rows: the human, wall and robot surface distances (m).
+    terminated, was active (see :func:`step_events`); ``distances`` rows: the human, wall and
+    robot surface distances (m).
     """
 
     rewards: np.ndarray
@@ -60,25 +61,25 @@ class BatchStep:
     distances: np.ndarray
     flags: np.ndarray
     truncated: np.ndarray
-    was_active: np.ndarray
 
     def world(self, b: int) -> StepResult:
         """World ``b``'s result (its arrays are views of the batch's)."""
-        f, d = self.flags, self.distances
+        col_h, col_w, col_r, col, success, term, live = self.flags[:, b]
+        d_h, d_w, d_r = self.distances[:, b]
         return StepResult(
-            rewards=self.rewards[b],
-            reward_terms={k: v[b] for k, v in self.reward_terms.items()},
-            d_human=d[0, b],
-            d_wall=d[1, b],
-            d_robot=d[2, b],
-            collision=f[3, b],
-            collision_human=f[0, b],
-            collision_wall=f[1, b],
-            collision_robot=f[2, b],
-            success=f[4, b],
-            terminated=f[5, b],
-            truncated=bool(self.truncated[b]),
-            was_active=self.was_active[b],
+            self.rewards[b],
+            {k: v[b] for k, v in self.reward_terms.items()},
+            d_h,
+            d_w,
+            d_r,
+            col,
+            col_h,
+            col_w,
+            col_r,
+            success,
+            term,
+            bool(self.truncated[b]),
+            live,
         )
 
     def worlds(self) -> list[StepResult]:
@@ -98,7 +99,7 @@ class BatchStep:
             f[4],
             f[5],
             self.truncated.tolist(),
-            self.was_active,
+            f[6],
             strict=True,
         )
         return [StepResult(rew, dict(zip(terms, t, strict=True)), *rest) for rew, t, *rest in rows]
@@ -146,13 +147,12 @@ def batch_reward_terms(
 
 @nb.njit(cache=True)
 def step_events(
-    was_active, d, radii, goals, positions, velocities, angle, headings, t_step, dt,
+    d, radii, goals, positions, velocities, angle, headings, t_step, dt,
     robot_done, robot_time, history, max_steps, flow, switch_period,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Events and bookkeeping of the step each world of a batch just took.
 
     Args:
-        was_active: ``(B, R)`` which robots were in their world before the step.
         d: ``(4, B, R)`` each robot's swept human, wall, robot and goal distances (m).
         radii, goals, positions, velocities: the agents after the step ``(B, A, ...)``.
         angle: ``(B, A)`` the direction of each velocity (rad).
@@ -165,28 +165,28 @@ def step_events(
         flow, switch_period: whether the crowd flows, and its goal-switch period (steps).
 
     Returns:
-        ``flags`` ``(6, B, R)`` (collision with a human, a wall, a robot, any collision,
-        success, terminated); each robot's distance to its goal now ``(B, R)`` (m); which
-        humans are within their radius of their goal ``(B, A - R)`` and how many ``(B,)``;
-        which worlds reached the time limit ``(B,)``; which worlds need a look from Python
-        (a robot finished, the time is up, or the crowd's flow has work) ``(B,)``, and how
-        many.
+        ``flags`` ``(7, B, R)``: collision with a human, a wall, a robot, any collision,
+        success, terminated, and whether the robot was in its world before the step
+        (``robot_done`` as it was); each robot's distance to its goal now ``(B, R)`` (m);
+        which humans are within their radius of their goal ``(B, A - R)``; ``(3, B)`` flags
+        of each world: a human arrived, the time limit is reached, Python has to look at it
+        (a robot finished, the time is up, or the crowd's flow has work); and how many
+        worlds Python has to look at. Few arrays, as each one a kernel returns costs its
+        conversion.
     """
-    n_b, n_r = was_active.shape
+    n_b, n_r = robot_done.shape
     n_a = radii.shape[1]
-    flags = np.zeros((6, n_b, n_r), np.bool_)
+    flags = np.zeros((7, n_b, n_r), np.bool_)
     dist_now = np.empty((n_b, n_r))
     arrived = np.zeros((n_b, n_a - n_r), np.bool_)
-    n_arrived = np.zeros(n_b, np.int64)
-    truncated = np.zeros(n_b, np.bool_)
-    attention = np.zeros(n_b, np.bool_)
+    world = np.zeros((3, n_b), np.bool_)
     n_attention = 0
     for b in range(n_b):
         t_step[b] += 1
         t = t_step[b]
         n_done = 0
         for r in range(n_r):
-            live = was_active[b, r]
+            live = not robot_done[b, r]
             col_h = live and d[0, b, r] < 0
             col_w = live and d[1, b, r] < 0
             col_r = live and d[2, b, r] < 0
@@ -199,6 +199,7 @@ def step_events(
             flags[3, b, r] = collision
             flags[4, b, r] = success
             flags[5, b, r] = collision or success
+            flags[6, b, r] = live
             if collision or success:
                 n_done += 1
                 robot_done[b, r] = True
@@ -213,13 +214,16 @@ def step_events(
             vy = velocities[b, i, 1]
             if np.sqrt(vx * vx + vy * vy) > 1e-6:  # the heading follows the velocity
                 headings[b, i] = angle[b, i]
+        n_arrived = 0
         for i in range(n_r, n_a):
             dx = goals[b, i, 0] - positions[b, i, 0]
             dy = goals[b, i, 1] - positions[b, i, 1]
             arrived[b, i - n_r] = np.sqrt(dx * dx + dy * dy) <= radii[b, i]
-            n_arrived[b] += arrived[b, i - n_r]
-        truncated[b] = t >= max_steps
-        switch = flow and (t % switch_period == 0 or n_arrived[b] > 0)
-        attention[b] = n_done > 0 or truncated[b] or switch
-        n_attention += attention[b]
-    return flags, dist_now, arrived, n_arrived, truncated, attention, n_attention
+            n_arrived += arrived[b, i - n_r]
+        truncated = t >= max_steps
+        switch = flow and (t % switch_period == 0 or n_arrived > 0)
+        world[0, b] = n_arrived > 0
+        world[1, b] = truncated
+        world[2, b] = n_done > 0 or truncated or switch
+        n_attention += world[2, b]
+    return flags, dist_now, arrived, world, n_attention

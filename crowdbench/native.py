@@ -221,6 +221,16 @@ FIRST_COLS = np.array(
     ]
 )
 FORCE_COL = pb.get_body_layout(BodyFields.FORCE)[BodyFields.FORCE][0]
+# what step_kernel needs of pymunk besides the worlds, as one argument (each argument of a
+# compiled call costs its conversion): the C functions' addresses (cpSpaceStep,
+# cpSpaceEachBody, the batched set and get iterators), the record columns (first write:
+# velocity, force; read: position, velocity; force write: force) and the three strides
+_CONSTANTS = np.array(
+    [_CP_SPACE_STEP, _CP_SPACE_EACH_BODY, _SET_ADDRESS, _GET_ADDRESS]
+    + [*FIRST_COLS.tolist(), *READ_COLS.tolist(), FORCE_COL]
+    + [_STRIDES[_FIRST_WRITE], _STRIDES[BodyFields.FORCE], _STRIDES[_READ]],
+    dtype=np.int64,
+)
 NATIVE_COLUMNS = 11  # a world's row of the native table: space, body count, 3 x 3 addresses
 
 
@@ -255,19 +265,10 @@ def step_spaces(
     Returns the first world whose read got an unexpected number of records (-1: none).
     """
     return step_kernel(
-        _CP_SPACE_STEP,
-        _CP_SPACE_EACH_BODY,
-        _SET_ADDRESS,
-        _GET_ADDRESS,
+        _CONSTANTS,
         substep,
         native,
         slot,
-        FIRST_COLS,
-        READ_COLS,
-        FORCE_COL,
-        _STRIDES[_FIRST_WRITE],
-        _STRIDES[BodyFields.FORCE],
-        _STRIDES[_READ],
         desired,
         active,
         positions,
@@ -280,18 +281,19 @@ def step_spaces(
 
 @nb.njit(cache=True)
 def step_kernel(
-    cp_step, each_body, set_it, get_it, h, table, slot, first_cols, read_cols, force_col,
-    first_stride, force_stride, read_stride,
-    desired, active, positions, velocities, held, masses, traj,
-):  # fmt: skip  # pragma: no cover - compiled
+    constants, h, table, slot, desired, active, positions, velocities, held, masses, traj
+):  # pragma: no cover - compiled
     """Every world's step: the bulk transfers and pymunk's substeps, in C, world by world.
 
-    Row ``b`` of ``table`` holds world ``b``'s ``cpSpace *``, its body count and, for each
-    of its three :class:`BulkBodies` transfers (first write, force write, read), the
-    addresses of the C argument, of the record count and of the records: each
-    ``cpSpaceEachBody`` call here is the one the transfer's ``__call__`` makes. Returns the
-    first world whose read got an unexpected number of records (-1: none).
+    ``constants``: ``_CONSTANTS``. Row ``b`` of ``table`` holds world ``b``'s ``cpSpace *``,
+    its body count and, for each of its three :class:`BulkBodies` transfers (first write,
+    force write, read), the addresses of the C argument, of the record count and of the
+    records: each ``cpSpaceEachBody`` call here is the one the transfer's ``__call__`` makes.
+    Returns the first world whose read got an unexpected number of records (-1: none).
     """
+    cp_step, each_body, set_it, get_it = constants[0], constants[1], constants[2], constants[3]
+    first_cols, read_cols, force_col = constants[4:6], constants[6:8], constants[8]
+    first_stride, force_stride, read_stride = constants[9], constants[10], constants[11]
     last = traj.shape[1] - 1
     for b in range(table.shape[0]):
         space = table[b, 0]

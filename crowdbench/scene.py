@@ -66,6 +66,8 @@ class Scene:
         )
         # each group's rows of a one-world observation of every agent: views when consecutive
         self.selectors = [g.selector for g in self.groups]
+        # the groups a planner drives: (planner, group, its index, its selector)
+        self.driven: list[tuple[Planner, Group, dict[str, tuple], slice | np.ndarray]] = []
         self.group_index = [
             rows_index(
                 sel,
@@ -74,6 +76,9 @@ class Scene:
             )
             for g, sel in zip(self.groups, self.selectors, strict=True)
         ]
+        for g, index, sel in zip(self.groups, self.group_index, self.selectors, strict=True):
+            if g.planner is not None:
+                self.driven.append((g.planner, g, index, sel))
         world = scenario.world
         self.wall_half = world.wall_thickness / 2
         self.swept = world.collision_check == "swept"

@@ -72,7 +72,7 @@ def swept_distances_batch(
         ``(4, B, R)``: the human, wall, robot and goal distances of :func:`swept_distances`
         (m), world by world, bit for bit.
     """
-    return _swept_batch(
+    return swept_batch_kernel(
         np.ascontiguousarray(traj, dtype=np.float64),
         np.ascontiguousarray(radii, dtype=np.float64),
         np.ascontiguousarray(robots, dtype=np.int64),
@@ -123,9 +123,10 @@ def _swept(traj, radii, robots, is_robot, active, segs, half, goals):  # pragma:
 
 
 @nb.njit(cache=True)
-def _swept_batch(
+def swept_batch_kernel(
     traj, radii, robots, is_robot, active, segs, n_seg, half, goals
 ):  # pragma: no cover - compiled
+    """:func:`swept_distances_batch` for arrays already of its dtypes (C-contiguous or views)."""
     out = np.full((4, traj.shape[0], robots.shape[0]), np.inf)
     for b in range(traj.shape[0]):
         if n_seg[b] < 0 or n_seg[b] > segs.shape[1]:
