@@ -246,3 +246,27 @@ def test_step_end_check_misses_a_pass_that_the_swept_check_sees():
     assert results["swept"].d_human[0] == pytest.approx(-0.1)
     assert not results["step_end"].collision[0]
     assert results["step_end"].d_human[0] == pytest.approx(np.sqrt(0.5) - 0.6)
+
+
+def test_an_episode_longer_than_the_history_room_keeps_every_position():
+    from crowdbench.batch_state import HISTORY_STEPS
+
+    # a robot that stands still until a time limit past the history's first allocation
+    steps = HISTORY_STEPS + 40
+    world = {**resolve_scenario("low_density").to_dict()["world"], "time_limit": steps * 0.25}
+    batch = make_sims("low_density", 2, (0,), world=world)
+    step_many(batch)  # the sims join one batch; world 1 restarts later than world 0
+    batch[1].reset(1, 1)
+    seen = [batch[0].robot_history, [batch[1].positions[:1].copy()]]
+    while not batch[0].done:
+        step_many(batch, np.zeros((2, 1, 2)))
+        for b in range(2):
+            seen[b].append(batch[b].positions[:1].copy())
+    assert batch[0].t_step == steps
+    assert batch[0].robot_outcome == ["timeout"]
+    for b in range(2):
+        np.testing.assert_array_equal(np.stack(batch[b].robot_history), np.stack(seen[b]))
+    alone = make_sims("low_density", 1, (0,), world=world)[0]
+    while not alone.done:  # one world, stepped alone past the room too
+        alone.step(np.zeros((alone.n_agents, 2)))
+    assert len(alone.robot_history) == steps + 1
