@@ -44,14 +44,20 @@ import time
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
 import yaml
 
-from crowdbench.config import FILE_NAME, ConfigError, build, param, to_dict
-from crowdbench.scenario import Scenario, resolve_scenario
+from crowdbench.config import ConfigError, to_dict
+from crowdbench.training.config import PPOConfig as PPOConfig
+from crowdbench.training.config import (
+    TrainConfig,
+    load_config,
+    rsl_config,
+    training_scenario,
+)
 from crowdbench.training.learner import Learner, learner_of
 from crowdbench.training.rsl import CrowdRunner, read_checkpoint
 from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
@@ -59,144 +65,6 @@ from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
 CHECKPOINT = Path("checkpoints") / "last.pt"
 PROGRESS = "progress.jsonl"
 FINAL_WINDOW = 1000  # episodes over which the final training rates are reported
-
-
-@dataclasses.dataclass(frozen=True)
-class PPOConfig:
-    """PPO hyperparameters: CrowdNav++'s published ones by default (docs/definitions.md §6)."""
-
-    learning_rate: float = param(4e-5, gt=0.0, doc="optimizer learning rate")
-    optimizer: Literal["rmsprop", "adam", "adamw", "sgd"] = param(
-        "rmsprop", doc="torch optimizer (rsl-rl's names)"
-    )
-    rmsprop_alpha: float = param(0.99, gt=0.0, lt=1.0, doc="RMSProp smoothing constant alpha")
-    optimizer_eps: float = param(1e-5, gt=0.0, doc="optimizer eps (RMSProp, Adam)")
-    gamma: float = param(0.99, gt=0.0, le=1.0, doc="discount factor (per 0.25 s step)")
-    lam: float = param(0.95, ge=0.0, le=1.0, doc="GAE lambda")
-    max_grad_norm: float = param(0.5, gt=0.0, doc="gradient clipping norm")
-    num_steps_per_env: int = param(30, ge=1, doc="rollout steps per env per iteration")
-    num_learning_epochs: int = param(5, ge=1, doc="PPO epochs per iteration")
-    num_mini_batches: int = param(2, ge=1, doc="mini-batches per epoch (split over envs)")
-    clip_param: float = param(0.2, gt=0.0, doc="PPO ratio clip")
-    value_loss_coef: float = param(0.5, ge=0.0, doc="value loss coefficient")
-    entropy_coef: float = param(0.0, ge=0.0, doc="entropy bonus coefficient")
-    use_clipped_value_loss: bool = param(True, doc="clip the value update like the ratio")
-    schedule: Literal["fixed", "adaptive"] = param(
-        "fixed", doc="learning-rate schedule (adaptive: rsl-rl's KL-based)"
-    )
-    desired_kl: float = param(0.01, gt=0.0, doc="target KL of the adaptive schedule")
-
-
-@dataclasses.dataclass(frozen=True)
-class TrainConfig:
-    """One training run of a learned planner's policy (``training/*.yaml``)."""
-
-    name: str = param(
-        doc="run name: the exported checkpoint is NAME.pt (a plain file name)", pattern=FILE_NAME
-    )
-    planner: str = param(
-        "intention_gru", doc="registered trainable planner (it names a Learner) the run is for"
-    )
-    scenario: str = param("high_density", doc="training suite: shipped name or YAML path")
-    model: str | dict[str, Any] = param(
-        "cpu", doc="model size: cpu | published | a YAML path | a mapping of sizes"
-    )
-    reward: dict[str, Any] = param(
-        factory=dict, doc="overrides of the suite's reward (e.g. w_smooth: 0.2 for _Traj)"
-    )
-    seed: int = param(0, ge=0, doc="torch seed (initial weights, action sampling)")
-    env_seed: int = param(1000, ge=0, doc="training episodes are (env_seed, k)")
-    num_envs: int = param(16, ge=1, le=4096, doc="worlds stepped together")
-    total_steps: int = param(20_000_000, ge=1, doc="environment steps of the whole run")
-    share_trunk: bool = param(True, doc="actor and critic share the trunk (CrowdNav++)")
-    checkpoint_minutes: float = param(5.0, unit="min", gt=0.0, doc="wall time between checkpoints")
-    snapshot_steps: int = param(
-        0,
-        ge=0,
-        unit="env steps",
-        doc="also keep the training state each time the run passes a multiple of this many "
-        "steps, as checkpoints/step_<steps>.pt (0: never): a policy from before a late "
-        "collapse stays at hand",
-    )
-    print_every: int = param(20, ge=0, doc="iterations between console summaries (0: never)")
-    torch_threads: int = param(
-        1,
-        ge=0,
-        doc="torch intra-op threads (0: torch's default; 2 collapse when a core is busy)",
-    )
-    update_threads: int = param(
-        0,
-        ge=0,
-        doc="torch threads for the PPO update alone (0: torch_threads); 2 use both cores of "
-        "an otherwise idle 2-core machine while the env waits",
-    )
-    ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
-    init_from: str | None = param(
-        None,
-        doc="start from the actor and critic weights of another run's training checkpoint "
-        "(its checkpoints/last.pt); its steps are recorded, not counted in total_steps",
-    )
-
-
-def load_config(path: str | Path) -> TrainConfig:
-    """Read and validate a training config YAML."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such training config") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML: {exc}") from None
-    return build(TrainConfig, data, str(path))
-
-
-def training_scenario(cfg: TrainConfig) -> Scenario:
-    """The training suite with the config's reward overrides applied (validated)."""
-    spec = resolve_scenario(cfg.scenario)
-    if not cfg.reward:
-        return spec
-    reward = {**spec.to_dict()["reward"], **cfg.reward}
-    return spec.replace(reward=reward)
-
-
-def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
-    """The rsl-rl runner config of a training config."""
-    p = cfg.ppo
-    learner = learner_of(cfg.planner)
-    model = to_dict(learner.model_config(cfg.model))
-    keys = list(learner.input_keys)
-    optimizer_cfg: dict[str, Any] = {"eps": p.optimizer_eps}
-    if p.optimizer == "rmsprop":
-        optimizer_cfg["alpha"] = p.rmsprop_alpha
-    if p.optimizer == "sgd":
-        optimizer_cfg = {}
-    return {
-        "num_steps_per_env": p.num_steps_per_env,
-        "save_interval": 10**12,  # checkpoints are ours (wall clock): see train()
-        "run_name": cfg.name,
-        "logger": "tensorboard",
-        "check_for_nan": True,
-        "obs_groups": {"actor": keys, "critic": list(keys)},
-        "algorithm": {
-            "class_name": "crowdbench.training.rsl:CrowdPPO",
-            "optimizer": p.optimizer,
-            "optimizer_cfg": optimizer_cfg,
-            "update_threads": cfg.update_threads,
-            "learning_rate": p.learning_rate,
-            "gamma": p.gamma,
-            "lam": p.lam,
-            "max_grad_norm": p.max_grad_norm,
-            "num_learning_epochs": p.num_learning_epochs,
-            "num_mini_batches": p.num_mini_batches,
-            "clip_param": p.clip_param,
-            "value_loss_coef": p.value_loss_coef,
-            "entropy_coef": p.entropy_coef,
-            "use_clipped_value_loss": p.use_clipped_value_loss,
-            "schedule": p.schedule,
-            "desired_kl": p.desired_kl,
-        },
-        **learner.rsl_models(model, cfg.share_trunk),
-    }
 
 
 def make_runner(

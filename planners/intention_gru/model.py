@@ -363,7 +363,7 @@ def load_policy(path: str | Path) -> tuple[IntentionGRUPolicy, dict[str, Any]]:
     if not isinstance(blob, dict) or blob.get("kind") != "intention_gru":
         raise ConfigError(
             f"{path}: not an IntentionGRU policy checkpoint (a training checkpoint? export it "
-            "with crowdbench.training.train.export_checkpoint)"
+            "with crowdbench train CONFIG --out RUN --export-from STATE)"
         )
     if blob.get("format") != CHECKPOINT_FORMAT:
         raise ConfigError(
