@@ -7,8 +7,10 @@
   ``VecEnv`` (the crowd of every world driven by one batched planner call per group);
 * :mod:`crowdbench.training.rsl`: PPO with the optimizer's settings, and a runner with
   callbacks and resumable atomic checkpoints;
-* :mod:`crowdbench.training.train`: :func:`train` from a YAML config (``training/*.yaml``),
-  the ``crowdbench train`` command, the export of shippable checkpoints;
+* :mod:`crowdbench.training.config`: :class:`TrainConfig`, every key of a training config
+  (``training/*.yaml``), and its rsl-rl runner config;
+* :mod:`crowdbench.training.train`: :func:`train` from a config, the ``crowdbench train``
+  command, the export of shippable checkpoints;
 * :mod:`crowdbench.training.curves`: the learning-curve figure from a run's progress log;
 * :mod:`crowdbench.training.export`: ONNX export through the checkpoint's planner's learner.
 
