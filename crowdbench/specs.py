@@ -194,24 +194,39 @@ class WorldSpec:
 
 @dataclasses.dataclass(frozen=True)
 class RewardSpec:
-    """The learning robot's reward (docs/definitions.md §5)."""
+    """The learning robot's reward (docs/definitions.md §5).
 
-    collision: float = param(-0.25, doc="reward on collision")
-    goal: float = param(1.0, doc="reward on reaching the goal")
-    discomfort_distance: float = param(0.2, unit="m", ge=0.0, doc="d below which it is penalised")
-    discomfort_offset: float = param(-0.1, doc="penalty at d = 0")
-    discomfort_slope: float = param(0.5, unit="1/m", doc="penalty slope: offset + slope * d")
+    The defaults are CrowdNav++'s reward scale, which the sweep of probe runs chose for the
+    learned baselines over the published terms (planners/checkpoints/README.md, "Reward
+    sweep"); :data:`PUBLISHED_REWARD` holds the published terms.
+    """
+
+    collision: float = param(-20.0, doc="reward on collision")
+    goal: float = param(10.0, doc="reward on reaching the goal")
+    discomfort_distance: float = param(0.25, unit="m", ge=0.0, doc="d below which it is penalised")
+    discomfort_offset: float = param(-0.625, doc="penalty at d = 0")
+    discomfort_slope: float = param(2.5, unit="1/m", doc="penalty slope: offset + slope * d")
     progress: float = param(
-        1.0,
+        2.0,
         unit="1/m",
-        doc="(choice) c of the progress term c (dist_{t-1} - dist_t): 8 over the 8 m run. It "
-        "must outweigh the curvature term that PPO's exploration noise alone triggers "
-        "(measured: -0.08 a step at std 0.9 m/s, -4 an episode): with c = 0.1, _Traj "
-        "learned to end every episode by colliding",
+        doc="(choice) c of the progress term c (dist_{t-1} - dist_t): CrowdNav++'s 2 per "
+        "metre, 16 over an 8 m run against a collision's -20",
     )
     w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
     curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")
     curvature_scale: float = param(1.0, doc="lam_c")
+
+
+PUBLISHED_REWARD = RewardSpec(
+    collision=-0.25,
+    goal=1.0,
+    discomfort_distance=0.2,
+    discomfort_offset=-0.1,
+    discomfort_slope=0.5,
+    progress=0.1,
+)
+"""The published method's terms (collision -0.25, discomfort within 0.2 m, goal +1), with the
+sweep's best progress coefficient among them, ``c`` = 0.1 (docs/definitions.md §5)."""
 
 
 @dataclasses.dataclass(frozen=True)

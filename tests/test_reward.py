@@ -6,6 +6,7 @@ import numpy as np
 
 from crowdbench.reward import curvature_change, reward_terms
 from crowdbench.scenario import RewardSpec
+from crowdbench.specs import PUBLISHED_REWARD
 
 
 def numpy_terms(spec, d_min, collided, reached, dist_prev, dist_now, last4):
@@ -29,7 +30,8 @@ def numpy_terms(spec, d_min, collided, reached, dist_prev, dist_now, last4):
 
 def random_inputs(rng, n):
     d = rng.choice([-0.1, 0.0, 0.1, 0.2, 0.5, np.inf, np.nan], n) + rng.normal(0, 0.05, n)
-    d[::5] = 0.2  # exactly the discomfort distance
+    d[::5] = 0.2  # exactly the published discomfort distance
+    d[1::5] = 0.25  # exactly the default (CrowdNav++'s)
     collided, reached = rng.random(n) < 0.2, rng.random(n) < 0.2
     dist_prev, dist_now = rng.uniform(0, 8, n), rng.uniform(0, 8, n)
     dist_now[::3] = dist_prev[::3]  # no progress
@@ -39,7 +41,8 @@ def random_inputs(rng, n):
 
 def test_terms_match_the_numpy_formulas_bit_for_bit():
     rng = np.random.default_rng(0)
-    for spec in (RewardSpec(), RewardSpec(w_smooth=0.2, progress=-0.5)):
+    specs = (RewardSpec(), PUBLISHED_REWARD, RewardSpec(w_smooth=0.2, progress=-0.5))
+    for spec in specs:
         args = random_inputs(rng, 200)
         got = reward_terms(spec, *args)
         want = numpy_terms(spec, *args)

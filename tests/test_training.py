@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
@@ -18,6 +19,7 @@ from crowdbench.config import ConfigError
 from crowdbench.reward import curvature_change, reward_terms
 from crowdbench.scenario import RewardSpec, resolve_scenario
 from crowdbench.sim import CrowdSim
+from crowdbench.specs import PUBLISHED_REWARD
 from crowdbench.training.vec_env import CrowdVecEnv
 
 
@@ -79,7 +81,7 @@ def test_finished_worlds_restart_on_the_next_episode_of_the_scheme():
 
 
 def test_reward_terms_by_hand():
-    spec = RewardSpec()
+    spec = dataclasses.replace(PUBLISHED_REWARD, progress=1.0)  # the published terms, c = 1
     # collision, discomfort at d = 0.1, free, goal
     d = np.array([-0.05, 0.1, 0.6, 0.3])
     collided = np.array([True, False, False, False])
@@ -94,6 +96,20 @@ def test_reward_terms_by_hand():
     np.testing.assert_allclose(t["curvature"], 0.0)
     # total: -0.25 + 0.1; -0.05 - 0.1; 0.25; 1 + 0.2
     np.testing.assert_allclose(t["total"], [-0.15, -0.15, 0.25, 1.2])
+
+
+def test_the_default_reward_is_crowdnavs_scale_by_hand():
+    """CrowdNav++: collision -20, goal +10, (d - 0.25) 10 dt within 0.25 m, progress 2/m."""
+    d = np.array([-0.05, 0.1, 0.6, 0.3])
+    collided = np.array([True, False, False, False])
+    reached = np.array([False, False, False, True])
+    prev = np.array([5.0, 5.0, 5.0, 0.4])
+    now = np.array([4.9, 5.1, 4.75, 0.2])
+    t = reward_terms(RewardSpec(), d, collided, reached, prev, now, None)
+    np.testing.assert_allclose(t["event"], [-20.0, 0.0, 0.0, 10.0])
+    np.testing.assert_allclose(t["discomfort"], [0.0, (0.1 - 0.25) * 10 * 0.25, 0.0, 0.0])
+    np.testing.assert_allclose(t["progress"], [0.2, -0.2, 0.5, 0.4])
+    np.testing.assert_allclose(t["total"], [-19.8, -0.375 - 0.2, 0.5, 10.4])
 
 
 def test_curvature_penalty_on_a_zig_zag_by_hand():
