@@ -54,12 +54,6 @@ class Group:
         return rows
 
 
-def planner_key(ref: PlannerRef) -> str:
-    """A stable key for a planner name and parameters."""
-    params = ",".join(f"{k}={v!r}" for k, v in sorted(ref.params.items()))
-    return f"{ref.name}({params})"
-
-
 def make_groups(
     spec: Scenario, robot_planner: Planner | None, controlled: Sequence[int]
 ) -> list[Group]:
@@ -80,7 +74,7 @@ def make_groups(
         if i in user:
             entries.append(("user:robot", None, i, sense, True))
         elif isinstance(robot.planner, PlannerRef):
-            key = "robot:" + planner_key(robot.planner)
+            key = "robot:" + robot.planner.key
             entries.append((key, robot.planner, i, sense, True))
         elif robot_planner is not None:
             entries.append(("robot:under_test", robot_planner, i, sense, True))
@@ -97,7 +91,7 @@ def make_groups(
             if index in user:
                 entries.append(("user:human", None, index, sense, False))
             else:
-                key = "human:" + planner_key(group.planner)
+                key = "human:" + group.planner.key
                 entries.append((key, group.planner, index, sense, False))
             index += 1
     groups = []

@@ -7,32 +7,10 @@ and leaderboards, and :meth:`~PlannerChoice.build` makes a fresh instance throug
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
-
-from crowdbench.planner import Planner
-from crowdbench.registry import make_planner
 from crowdbench.specs import PlannerRef
 
-
-@dataclasses.dataclass(frozen=True)
-class PlannerChoice:
-    """The planner under test: registered name or ``"pkg.mod:Class"``, with parameters."""
-
-    name: str
-    params: dict[str, Any] = dataclasses.field(default_factory=dict)
-
-    @property
-    def label(self) -> str:
-        """Row name in results and leaderboards: the name, plus any parameters given."""
-        if not self.params:
-            return self.name
-        inner = ",".join(f"{k}={v}" for k, v in sorted(self.params.items()))
-        return f"{self.name}({inner})"
-
-    def build(self) -> Planner:
-        """A fresh instance."""
-        return make_planner(self.name, **self.params)
+PlannerChoice = PlannerRef
+"""The planner under test: a :class:`crowdbench.specs.PlannerRef` (name, params, label, build)."""
 
 
 def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
@@ -41,10 +19,8 @@ def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
     Parameters after the first ``"="``-bearing part are ``key=value`` pairs separated by
     commas, values parsed as YAML scalars (``2`` is an int, ``2.0`` a float, ``true`` a bool).
     """
-    if isinstance(text, PlannerChoice):
-        return text
     if isinstance(text, PlannerRef):
-        return PlannerChoice(text.name, dict(text.params))
+        return text
     import yaml
 
     name, params = text, {}

@@ -23,10 +23,38 @@ MAX_SWEEP_SETTINGS = 10_000  # planner settings a suite's sweeps may expand to
 
 @dataclasses.dataclass(frozen=True)
 class PlannerRef:
-    """A planner by name with parameters: ``{name: orca, params: {time_horizon: 2.0}}``."""
+    """A planner by name with parameters: ``{name: orca, params: {time_horizon: 2.0}}``.
+
+    The one "name + parameters" of crowdbench: a suite's agents and planners under test, the
+    command line's ``--planner orca:time_horizon=2`` (:func:`crowdbench.planner_choice.
+    parse_planner`) and the sim's planner groups all use it.
+    """
 
     name: str = param(doc="registered planner name or 'package.module:Class'")
     params: dict[str, Any] = param(factory=dict, doc="keyword parameters of the planner")
+
+    @property
+    def label(self) -> str:
+        """Row name in results and leaderboards: the name, plus any parameters given."""
+        if not self.params:
+            return self.name
+        inner = ",".join(f"{k}={v}" for k, v in sorted(self.params.items()))
+        return f"{self.name}({inner})"
+
+    @property
+    def key(self) -> str:
+        """An exact identity: agents whose refs share it share one planner instance in a sim.
+
+        Values are compared by ``repr``, so ``2``, ``2.0`` and ``"2"`` are three planners.
+        """
+        params = ",".join(f"{k}={v!r}" for k, v in sorted(self.params.items()))
+        return f"{self.name}({params})"
+
+    def build(self) -> Any:
+        """A fresh :class:`crowdbench.planner.Planner` through the registry."""
+        from crowdbench.registry import make_planner
+
+        return make_planner(self.name, **self.params)
 
 
 def _planner_ref(value: str | PlannerRef | None) -> PlannerRef | None:
