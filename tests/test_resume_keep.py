@@ -52,3 +52,34 @@ def test_keep_then_restore_round_trip(tmp_path):
         rs.restore("probe_x", fresh, root=root)  # never overwrite a state
     with pytest.raises(SystemExit, match="no kept state"):
         rs.restore("absent", tmp_path / "other", root=root)
+
+
+def test_a_named_snapshot_keeps_its_weights_and_the_scores_travel(tmp_path):
+    import torch
+
+    rs = _module()
+    run = _run(tmp_path, 10)
+    weights = {"w": torch.arange(4.0)}
+    state = {
+        "iter": 7,
+        "actor_state_dict": weights,
+        "critic_state_dict": {"v": torch.ones(2)},
+        "optimizer_state_dict": {"state": {}, "param_groups": []},
+        "env_steps": 3360,
+        "wall_time": 12.5,
+    }
+    torch.save(state, run / "checkpoints" / "step_3360.pt")
+    torch.save(state, run / "checkpoints" / "step_6720.pt")
+    (run / "evaluations.jsonl").write_text('{"state": "step_3360.pt", "success": 0.4}\n')
+    root = tmp_path / "resume"
+    dest = rs.keep(run, rows=100, root=root, snapshots=["step_3360.pt"])
+    assert sorted(p.name for p in (dest / "snapshots").iterdir()) == ["step_3360.pt"]
+    kept = torch.load(dest / "snapshots" / "step_3360.pt", weights_only=True)
+    assert set(kept) == {"iter", "actor_state_dict", "critic_state_dict", "env_steps", "wall_time"}
+    assert torch.equal(kept["actor_state_dict"]["w"], weights["w"])
+    again = rs.restore("probe_x", tmp_path / "again", root=root)
+    assert (again / "checkpoints" / "step_3360.pt").is_file()
+    assert not (again / "checkpoints" / "step_6720.pt").exists()
+    assert (again / "evaluations.jsonl").read_text() == (run / "evaluations.jsonl").read_text()
+    with pytest.raises(SystemExit, match="no such snapshot"):
+        rs.keep(run, rows=100, root=root, snapshots=["step_1.pt"])

@@ -399,3 +399,24 @@ def test_without_a_learner_the_vecenv_emits_every_observation_array():
     got = adapted.get_observations()
     assert list(got.keys()) == ["robot", "neighbor_position", "neighbor_velocity", "neighbor_mask"]
     torch.testing.assert_close(got["neighbor_position"], obs["neighbor_position"])
+
+
+def test_a_state_of_weights_alone_loads_for_evaluation_and_warm_starts(tmp_path):
+    """What training/resume.py keeps of a snapshot: no optimizer; the rest as the full state."""
+    from crowdbench.training.train import CHECKPOINT, load_config, load_state, train
+
+    run = tmp_path / "run"
+    config = _tiny_config(tmp_path)
+    train(config, run)
+    full = torch.load(run / CHECKPOINT, weights_only=True)
+    keys = ("iter", "actor_state_dict", "critic_state_dict", "env_steps", "wall_time")
+    torch.save({k: full[k] for k in keys}, tmp_path / "weights.pt")
+    runner, _ = load_state(load_config(config), tmp_path / "weights.pt")
+    assert runner.env_steps == full["env_steps"]
+    got = runner.alg.get_policy().state_dict()
+    assert all(torch.equal(got[k], v) for k, v in full["actor_state_dict"].items())
+    second = tmp_path / "second"
+    path = train(
+        _tiny_config(tmp_path, total_steps=32, init_from=str(tmp_path / "weights.pt")), second
+    )
+    assert json.loads(path.with_suffix(".json").read_text())["init_steps"] == 64

@@ -7,6 +7,12 @@ episodes of seed ``--seed`` of the run's training suite, by the suite runner (th
 as a leaderboard run); one line per state: steps, success, collision and timeout rates,
 the curvature discontinuity ratio ``M_cdr`` and the composite ``F`` of these episodes.
 
+Each line is also appended to ``RUN/evaluations.jsonl`` (state, steps, seed, episodes, rates,
+``M_cdr``, ``F``), which ``training/resume.py keep`` keeps with the run: a run that spans
+sessions keeps only the snapshots it may still export (``keep --snapshot``), so the scores of
+the others are what the choice is made on. ``--skip-scored`` skips the states already in it for
+the same seed and episode count.
+
 Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
 (the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
 then export it with ``crowdbench train CONFIG --out RUN --export-from STATE``.
@@ -15,6 +21,7 @@ then export it with ``crowdbench train CONFIG --out RUN --export-from STATE``.
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import tempfile
 from pathlib import Path
@@ -24,8 +31,26 @@ from crowdbench.metrics import EpisodeRecord, compute_metrics
 from crowdbench.registry import resolve
 from crowdbench.runner import read_results, run_suite
 from crowdbench.scoring import score
+from crowdbench.training.learner import learner_of
 from crowdbench.training.train import load_config, load_state, training_scenario
-from planners.intention_gru.model import save_policy
+
+EVALUATIONS = "evaluations.jsonl"
+
+
+def scored(run: Path, seed: int, episodes: int) -> set[tuple[str, int]]:
+    """``(state name, steps)`` already in ``RUN/evaluations.jsonl`` at ``seed``, ``episodes``."""
+    path = run / EVALUATIONS
+    if not path.is_file():
+        return set()
+    done = set()
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except ValueError:
+            continue
+        if row.get("seed") == seed and row.get("episodes") == episodes:
+            done.add((row["state"], row["steps"]))
+    return done
 
 
 def states(run: Path) -> list[Path]:
@@ -46,8 +71,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=500, help="episode seed (not 0-9, not 1000)")
     parser.add_argument("--episodes", type=int, default=100, help="episodes per state")
     parser.add_argument("--workers", type=int, default=1, help="worker processes")
+    parser.add_argument(
+        "--skip-scored", action="store_true", help=f"skip states already in RUN/{EVALUATIONS}"
+    )
     args = parser.parse_args()
+    run = Path(args.out)
+    done = scored(run, args.seed, args.episodes) if args.skip_scored else set()
     cfg = load_config(args.config)
+    save_policy = learner_of(cfg.planner).save_policy
     suite = training_scenario(cfg)
     planner_class = resolve(cfg.planner)
     print(f"{cfg.name}: {args.episodes} episodes of seed {args.seed} of {suite.name}")
@@ -57,8 +88,11 @@ def main() -> None:
     )
     print("(the policy's mean action, as a planner acts)")
     with tempfile.TemporaryDirectory() as tmp:
-        for state in states(Path(args.out)):
+        for state in states(run):
             runner, _ = load_state(cfg, state)
+            if (state.name, runner.env_steps) in done:
+                print(f"{state.name:<22} {runner.env_steps:>10}   (scored: {EVALUATIONS})")
+                continue
             policy = runner.alg.get_policy().to_policy()  # type: ignore[operator]
             meta = {"training_scenario": suite.name, "steps": runner.env_steps}
             path = save_policy(policy, Path(tmp) / f"{state.stem}.pt", meta)
@@ -83,6 +117,19 @@ def main() -> None:
                 f"{scores['F']:>6.3f}",
                 flush=True,
             )
+            row = {
+                "state": state.name,
+                "steps": runner.env_steps,
+                "seed": args.seed,
+                "episodes": args.episodes,
+                "success": metrics["M_sr"],
+                "collision": metrics["M_cr"],
+                "timeout": metrics["M_tr"],
+                "M_cdr": metrics["M_cdr"],
+                "F": scores["F"],
+            }
+            with open(run / EVALUATIONS, "a") as f:
+                f.write(json.dumps(row) + "\n")
 
 
 if __name__ == "__main__":

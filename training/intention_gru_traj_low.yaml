@@ -1,29 +1,51 @@
-# IntentionGRU_Traj: base reward plus the curvature term (w_smooth 0.2),
-# trained on the low-density suite.
+# IntentionGRU_Traj trained on the low-density suite: the base reward (CrowdNav++'s scale,
+# docs/definitions.md §5) plus the curvature term, w_smooth 0.2 (published) and lam_c 1.
 # Launch: crowdbench train training/intention_gru_traj_low.yaml --out runs/train/intention_gru_traj_low
-# (resumable: the same command continues a stopped run). Then copy
-# runs/train/intention_gru_traj_low/intention_gru_traj_low.pt and .json into planners/checkpoints/.
+# once intention_gru_low has passed 5e6 steps (resumable as the base runs are, see
+# training/resume.py). Then copy its NAME.pt, NAME.json and curves.png into planners/checkpoints/.
+#
+# Why a warm start and lam_c 1 (planners/checkpoints/README.md, "Reward sweep"): at this
+# reward scale the probe traj_crowdnav_lam1_std05 trained from scratch without the collapse
+# seen at the published scale (45 % success / 49 % collision, M_cdr 0.276 at 1.5e6 steps,
+# against the base probe's 42 % / 37 %, M_cdr 0.368), so the term is sized well enough; the
+# warm start spends half the compute of a second 1e7-step run from scratch for the same
+# recorded budget, and starts _Traj from a policy that already navigates.
 name: intention_gru_traj_low
 planner: intention_gru_traj
 scenario: low_density
-model: cpu                 # planners/configs/intention_gru_cpu.yaml (~78k parameters)
-reward: {w_smooth: 0.2}
-# Warm start from IntentionGRU's weights: trained from scratch, the curvature penalty of a
-# random policy's jerky steps (-0.2 a step) outweighs the -0.25 of a collision, and PPO
-# settles on colliding at once (measured: collision rate 0.98 after 7e5 steps). The source
-# checkpoint and its steps are recorded in the exported JSON.
-init_from: runs/train/intention_gru_low/checkpoints/last.pt
+model:                     # planners/configs/intention_gru_cpu.yaml with init_std 0.5
+  name: cpu_std05
+  edge_hidden: 32
+  attn_dim: 64
+  attn_heads: 2
+  spatial_dim: 64
+  robot_dim: 64
+  rh_attn_dim: 32
+  gru_embed: 32
+  gru_hidden: 64
+  gru_output: 64
+  head_hidden: 64
+  pred_steps: 5
+  pred_dt: 0.25
+  pad_value: 15.0
+  init_std: 0.5            # m/s
+# CrowdNav++: success +10, collision -20, discomfort (d - 0.25) 10 dt within 0.25 m, progress 2/m
+reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.25, discomfort_offset: -0.625,
+         discomfort_slope: 2.5, progress: 2.0, w_smooth: 0.2, curvature_scale: 1.0}
+# Warm start: the base run's state at 5e6 steps (its snapshot); those steps count in the
+# budget (recorded as init_steps), so base and _Traj each total 1e7.
+init_from: runs/train/intention_gru_low/checkpoints/step_5000160.pt
 seed: 0                    # torch: initial weights and action samples
-env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9
-num_envs: 16               # docs/definitions.md §6. Measured (bench/train.py): 64 envs x 2 mini-batches is
-                           # 1.4-1.9x faster per step but makes 4x fewer updates per step;
-                           # 64 x 8 (the same updates per step) is only 2-8 % faster
-total_steps: 10000000      # CrowdNav++: 1e7 suffices for a holonomic robot (published: 2e7)
-torch_threads: 1           # 2 threads collapse when another process holds a core
+env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9 or 500
+num_envs: 16               # docs/definitions.md §6
+total_steps: 5000000       # + the 5,000,160 of the warm start: the issue's least budget, 1e7
+torch_threads: 1           # two runs share the two cores
+update_threads: 1
 checkpoint_minutes: 5
+snapshot_steps: 1000000    # states kept to choose the shipped one on held-out seed 500
 print_every: 50
-ppo:                       # docs/definitions.md §6 (CrowdNav++'s published values)
-  learning_rate: 4.0e-5
+ppo:                       # docs/definitions.md §6, with the probes' learning rate
+  learning_rate: 3.0e-4
   optimizer: rmsprop
   rmsprop_alpha: 0.99
   optimizer_eps: 1.0e-5

@@ -10,6 +10,12 @@ full log and snapshots stay in the ignored ``runs/``.
 
 then ``crowdbench train CONFIG --out RUN`` continues from the restored state. The run's name
 is its config's ``name``.
+
+Snapshots (``checkpoints/step_<steps>.pt``) are not kept unless named: ``keep RUN --snapshot
+step_5000160.pt`` keeps that one's weights alone (actor, critic and counters, about half a
+training state: what a warm start, an export or ``training/evaluate_snapshots.py`` needs), and
+``restore`` puts it back. The others' held-out scores stay in ``evaluations.jsonl``
+(``training/evaluate_snapshots.py`` writes it), which is kept with the run.
 """
 
 from __future__ import annotations
@@ -27,7 +33,9 @@ import yaml
 RESUME_ROOT = Path(__file__).resolve().parent / "resume"
 STATE = Path("checkpoints") / "last.pt"
 PROGRESS = "progress.jsonl"
-KEPT_FILES = ("config.yaml", "init_from.json")  # copied as they are, where the run has them
+KEPT_FILES = ("config.yaml", "init_from.json", "evaluations.jsonl")  # copied as they are
+SNAPSHOTS = "snapshots"  # kept snapshots' weights, under training/resume/NAME/
+WEIGHT_KEYS = ("iter", "actor_state_dict", "critic_state_dict", "env_steps", "wall_time")
 DEFAULT_ROWS = 2000  # iterations kept of the progress log: enough for its curves
 
 
@@ -63,13 +71,32 @@ def run_name(run: Path) -> str:
     return name
 
 
-def keep(run: Path, rows: int = DEFAULT_ROWS, root: Path = RESUME_ROOT) -> Path:
-    """Copy ``run``'s resume state and thinned, gzipped progress log to ``root/NAME/``."""
+def keep(
+    run: Path,
+    rows: int = DEFAULT_ROWS,
+    root: Path = RESUME_ROOT,
+    snapshots: Sequence[str] = (),
+) -> Path:
+    """Copy ``run``'s resume state and thinned, gzipped progress log to ``root/NAME/``.
+
+    ``snapshots``: file names under ``RUN/checkpoints/`` whose weights are kept too.
+    """
     state = run / STATE
     if not state.is_file():
         raise SystemExit(f"{run}: no {STATE} to keep")
+    wanted = [run / "checkpoints" / name for name in snapshots]
+    missing = [str(p) for p in wanted if not p.is_file()]
+    if missing:
+        raise SystemExit(f"no such snapshot: {', '.join(missing)}")
     dest = root / run_name(run)
     dest.mkdir(parents=True, exist_ok=True)
+    if wanted:
+        import torch  # only here: keeping a state alone needs no torch
+    for path in wanted:
+        full = torch.load(path, weights_only=True, map_location="cpu")
+        (dest / SNAPSHOTS).mkdir(exist_ok=True)
+        weights = {k: full[k] for k in WEIGHT_KEYS if k in full}
+        torch.save(weights, dest / SNAPSHOTS / path.name)
     shutil.copy2(state, dest / "last.pt")
     for name in KEPT_FILES:
         if (run / name).is_file():
@@ -94,6 +121,8 @@ def restore(name: str, run: Path, root: Path = RESUME_ROOT) -> Path:
     for f in KEPT_FILES:
         if (src / f).is_file():
             shutil.copy2(src / f, run / f)
+    for snap in sorted((src / SNAPSHOTS).glob("*.pt")):
+        shutil.copy2(snap, run / STATE.parent / snap.name)
     log = src / f"{PROGRESS}.gz"
     if log.is_file():
         with gzip.open(log, "rt") as f:
@@ -108,6 +137,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     k = sub.add_parser("keep", help="copy RUN's resume state into training/resume/NAME/")
     k.add_argument("run", type=Path)
     k.add_argument("--rows", type=int, default=DEFAULT_ROWS, help="progress rows kept (2000)")
+    k.add_argument(
+        "--snapshot",
+        action="append",
+        default=[],
+        help="also keep this snapshot's weights (a file name under RUN/checkpoints/; repeatable)",
+    )
     r = sub.add_parser("restore", help="put training/resume/NAME/ back into RUN")
     r.add_argument("name")
     r.add_argument("run", type=Path)
@@ -115,7 +150,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "keep":
         if args.rows < 2:
             parser.error("--rows must be at least 2")
-        print(keep(args.run, args.rows))
+        print(keep(args.run, args.rows, snapshots=args.snapshot))
     else:
         print(restore(args.name, args.run))
     return 0

@@ -255,6 +255,9 @@ class CrowdRunner(OnPolicyRunner):
                 of another shape (one line, naming the file).
         """
         state = read_checkpoint(path, map_location or self.device)
+        if load_cfg is None and "optimizer_state_dict" not in state:
+            # weights alone (a snapshot kept by training/resume.py): the optimizer starts afresh
+            load_cfg = {"actor": True, "critic": True, "iteration": True}
         try:
             self.alg.load(state, load_cfg, strict)
         except (RuntimeError, KeyError, ValueError, TypeError) as exc:
