@@ -420,3 +420,16 @@ def test_a_state_of_weights_alone_loads_for_evaluation_and_warm_starts(tmp_path)
         _tiny_config(tmp_path, total_steps=32, init_from=str(tmp_path / "weights.pt")), second
     )
     assert json.loads(path.with_suffix(".json").read_text())["init_steps"] == 64
+
+
+def test_a_run_folder_resumes_only_under_its_own_config(tmp_path):
+    """A folder holding another config's run is refused, not silently continued."""
+    from crowdbench.training.train import train
+
+    run = tmp_path / "run"
+    train(_tiny_config(tmp_path), run)
+    with pytest.raises(ConfigError, match="another config .*differs in reward"):
+        train(_tiny_config(tmp_path, reward={"w_smooth": 0.2}), run)
+    # how long it runs may change: 64 -> 96 steps goes on from the state
+    path = train(_tiny_config(tmp_path, total_steps=96), run)
+    assert json.loads(path.with_suffix(".json").read_text())["steps"] == 96

@@ -154,3 +154,27 @@ def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
         },
         **learner.rsl_models(model, cfg.share_trunk),
     }
+
+
+OPERATIONAL_KEYS = frozenset(
+    {
+        "total_steps",
+        "checkpoint_minutes",
+        "snapshot_steps",
+        "print_every",
+        "torch_threads",
+        "update_threads",
+    }
+)
+"""Keys a resumed run may change: how long and how it runs, not what it learns."""
+
+
+def resume_mismatch(saved: dict[str, Any], cfg: TrainConfig) -> list[str]:
+    """The keys (outside :data:`OPERATIONAL_KEYS`) where a run folder's saved config differs.
+
+    ``saved`` is the run's ``config.yaml`` as written when it started; an empty list means
+    the run may resume under ``cfg``.
+    """
+    now = to_dict(cfg)
+    keys = (set(saved) | set(now)) - OPERATIONAL_KEYS
+    return sorted(k for k in keys if saved.get(k) != now.get(k))

@@ -55,6 +55,7 @@ from crowdbench.training.config import PPOConfig as PPOConfig
 from crowdbench.training.config import (
     TrainConfig,
     load_config,
+    resume_mismatch,
     rsl_config,
     training_scenario,
 )
@@ -197,6 +198,14 @@ def train(
         return _export_state(cfg, out, Path(export_from))
     out.mkdir(parents=True, exist_ok=True)
     ckpt = out / CHECKPOINT
+    if resume and ckpt.exists() and (out / "config.yaml").is_file():
+        saved = yaml.safe_load((out / "config.yaml").read_text()) or {}
+        differ = resume_mismatch(saved, cfg)
+        if differ:
+            raise ConfigError(
+                f"{out} holds a run of another config (it differs in {', '.join(differ)}): "
+                "give a new --out, or --no-resume to start this folder afresh"
+            )
     if not (resume and ckpt.exists()):
         (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
     runner, env = make_runner(cfg, out / "tb")
