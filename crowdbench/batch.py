@@ -29,7 +29,7 @@ import numpy as np
 
 from crowdbench.batch_state import BatchState
 from crowdbench.events import BatchStep, batch_reward_terms, step_events
-from crowdbench.flow import apply_flow, crowd_of
+from crowdbench.flow import apply_flow, crowd_of, robot_ends
 from crowdbench.groups import call_planner
 from crowdbench.kinematics import clip_speed, unicycle_motion
 from crowdbench.observation import observe_worlds, take
@@ -74,6 +74,7 @@ class CrowdBatch:
         self.worlds: list[World] = []
         self.episodes: list[Episode | None] = [None] * size
         self.flow_rngs: list[np.random.Generator | None] = [None] * size
+        self.robot_ends: list[tuple[np.ndarray, np.ndarray] | None] = [None] * size
         self.outcomes: list[list[str | None]] = [[None] * scene.n_robots for _ in range(size)]
         self._t_bound = 0  # at least the largest step count of any world
 
@@ -100,6 +101,7 @@ class CrowdBatch:
             batch.worlds.append(old.worlds[0])
             batch.episodes[b] = old.episodes[0]
             batch.flow_rngs[b] = old.flow_rngs[0]
+            batch.robot_ends[b] = old.robot_ends[0]
             batch.outcomes[b] = old.outcomes[0]
         batch._t_bound = int(batch.state.t_step.max())
         return batch
@@ -119,6 +121,7 @@ class CrowdBatch:
         to_goal = st.goals[b] - ep.positions
         st.headings[b] = np.arctan2(to_goal[:, 1], to_goal[:, 0])
         self.flow_rngs[b] = np.random.default_rng(ep.flow_seed)
+        self.robot_ends[b] = robot_ends(ep, sc.n_robots)
         st.t_step[b] = 0
         st.robot_done[b] = False
         st.robot_time[b] = np.nan
@@ -287,7 +290,7 @@ class CrowdBatch:
         switch = int(st.t_step[b]) % sc.switch_period == 0
         if not switch and not any_arrived:
             return
-        ep, rng, world = self.episodes[b], self.flow_rngs[b], self.worlds[b]
-        assert ep is not None and rng is not None
-        crowd = crowd_of(world, st.goals[b], st.radii[b], st.v_max[b], ep, sc.n_robots)
+        ends, rng, world = self.robot_ends[b], self.flow_rngs[b], self.worlds[b]
+        assert ends is not None and rng is not None
+        crowd = crowd_of(world, st.goals[b], st.radii[b], st.v_max[b], ends, sc.n_robots)
         apply_flow(sc.scenario, switch, rng, crowd, world, st.goals[b], st.headings[b], arrived)

@@ -1,7 +1,7 @@
 """The crowd's continuous flow (docs/definitions.md §2), one world at a time, in CrowdSim's order.
 
 Every switch period each human, with probability ``flow.switch_prob``, gets a new goal from
-its layout (:meth:`crowdbench.layouts.Layout.new_goal`); then every human within its radius
+its layout (:meth:`crowdbench.layouts.Layout.new_goals`); then every human within its radius
 of its goal, the goal it has now, gets a new goal or is replaced by a freshly placed human
 (``flow.on_arrival``). The batch calls :func:`apply_flow` only for the worlds where the
 compiled step found work for it.
@@ -16,18 +16,31 @@ from crowdbench.scenario import Episode, Scenario
 from crowdbench.world import World
 
 
+def robot_ends(episode: Episode, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every robot's start then goal ``(2R, 2)`` (m), and their robots' radii ``(2R,)`` (m).
+
+    The points the flow's new goals and placements keep clear of, fixed for an episode.
+    """
+    n_r = n_robots
+    return (
+        np.concatenate([episode.positions[:n_r], episode.goals[:n_r]]),
+        np.concatenate([episode.radii[:n_r], episode.radii[:n_r]]),
+    )
+
+
 def crowd_of(
     world: World,
     goals: np.ndarray,
     radii: np.ndarray,
     v_max: np.ndarray,
-    episode: Episode,
+    ends: tuple[np.ndarray, np.ndarray],
     n_robots: int,
 ) -> Crowd:
     """A world's humans and its robots' ends, as the layout's flow rules read them.
 
     ``goals`` ``(A, 2)``, ``radii`` and ``v_max`` ``(A,)`` are the world's own rows (m, m/s):
-    the crowd's arrays are views of them, so a rule's new goals land in the world.
+    the crowd's arrays are views of them, so a rule's new goals land in the world. ``ends``:
+    :func:`robot_ends` of the episode.
     """
     n_r = n_robots
     return Crowd(
@@ -35,8 +48,8 @@ def crowd_of(
         goals=goals[n_r:],
         radii=radii[n_r:],
         v_pref=v_max[n_r:],
-        fixed=np.concatenate([episode.positions[:n_r], episode.goals[:n_r]]),
-        fixed_r=np.concatenate([episode.radii[:n_r], episode.radii[:n_r]]),
+        fixed=ends[0],
+        fixed_r=ends[1],
         walls=world.segments,
     )
 
@@ -70,18 +83,21 @@ def apply_flow(
     if switch:
         # one draw per human at every switch time, whatever the state: the stream of draws
         # never depends on what the robot did
-        switching = rng.random(len(arrived)) < flow.switch_prob
-        for j in np.flatnonzero(switching):
-            goals[n_r + j] = layout.new_goal(rng, crowd, int(j))
-            arrived[j] = np.hypot(*(crowd.goals[j] - crowd.positions[j])) <= crowd.radii[j]
-    for j in np.flatnonzero(arrived):
-        if flow.on_arrival == "respawn":
-            placed = layout.respawn(rng, crowd, int(j))
-            if placed is None:  # no clear place now: it tries again at the next step
-                continue
-            start, goal = placed
-            world.place(n_r + int(j), start)
-            goals[n_r + j] = goal
-            headings[n_r + j] = np.arctan2(goal[1] - start[1], goal[0] - start[0])
-        else:
-            goals[n_r + j] = layout.new_goal(rng, crowd, int(j))
+        switching = np.flatnonzero(rng.random(len(arrived)) < flow.switch_prob)
+        if switching.size:
+            goals[n_r + switching] = layout.new_goals(rng, crowd, switching)
+            to_goal = crowd.goals[switching] - crowd.positions[switching]
+            arrived[switching] = np.hypot(to_goal[:, 0], to_goal[:, 1]) <= crowd.radii[switching]
+    if flow.on_arrival != "respawn":
+        done = np.flatnonzero(arrived)
+        if done.size:
+            goals[n_r + done] = layout.new_goals(rng, crowd, done)
+        return
+    for j in np.flatnonzero(arrived).tolist():
+        placed = layout.respawn(rng, crowd, j)
+        if placed is None:  # no clear place now: it tries again at the next step
+            continue
+        start, goal = placed
+        world.place(n_r + j, start)
+        goals[n_r + j] = goal
+        headings[n_r + j] = np.arctan2(goal[1] - start[1], goal[0] - start[0])

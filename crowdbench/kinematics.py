@@ -56,6 +56,26 @@ def clip_speed_kernel(desired, v_max, tiny, out):  # pragma: no cover - compiled
     return True
 
 
+@nb.njit(cache=True)
+def goal_velocity_kernel(goal, position, speed, out):  # pragma: no cover - compiled
+    """Write into ``out`` ``(N, 2)`` float32 each row's velocity toward its goal at ``speed``.
+
+    :func:`crowdbench.planner.preferred_velocity`'s arithmetic, in numpy's order and dtypes:
+    ``g - p`` in the inputs' dtype, then float32; ``|g - p|`` in float32; the scale
+    ``speed / |g - p|`` in the dtype numpy promotes it to, then float32. ``goal`` and
+    ``position`` are ``(N, 2)``, ``speed`` ``(N,)`` (m/s).
+    """
+    for r in range(out.shape[0]):
+        tx = np.float32(goal[r, 0] - position[r, 0])
+        ty = np.float32(goal[r, 1] - position[r, 1])
+        dist = np.sqrt(tx * tx + ty * ty)
+        scale = np.float32(1.0)
+        if dist > speed[r]:
+            scale = np.float32(speed[r] / dist)
+        out[r, 0] = tx * scale
+        out[r, 1] = ty * scale
+
+
 def unicycle_motion(
     vel: np.ndarray, headings: np.ndarray, rows: np.ndarray, turn_step: np.ndarray
 ) -> np.ndarray:

@@ -25,6 +25,7 @@ from crowdbench.placement import (
     crowded_message,
     draw_on_circle,
     goal_on_circle,
+    goals_on_circle,
     place_by_rejection,
     place_on_circle,
 )
@@ -85,6 +86,19 @@ class Layout:
     def new_goal(self, rng: np.random.Generator, crowd: Crowd, i: int) -> np.ndarray:
         """A fresh random goal ``(2,)`` (m) for human ``i`` of ``crowd`` (continuous flow)."""
         raise NotImplementedError
+
+    def new_goals(self, rng: np.random.Generator, crowd: Crowd, humans: np.ndarray) -> np.ndarray:
+        """Fresh goals ``(len(humans), 2)`` (m) for ``humans``, drawn one after the other.
+
+        Each human's draw sees the new goals of those before it, as :meth:`new_goal` called in
+        turn with every goal written back would. A layout may compile the loop (one call for a
+        whole switch time); the default calls :meth:`new_goal`.
+        """
+        goals = crowd.goals.copy()
+        drawing = dataclasses.replace(crowd, goals=goals)
+        for j in humans.tolist():
+            goals[j] = self.new_goal(rng, drawing, j)
+        return goals[humans]
 
     def respawn(
         self, rng: np.random.Generator, crowd: Crowd, i: int
@@ -187,6 +201,22 @@ class CircleCrossing(Layout):
             PLACEMENT_TRIES,
         )
         return goal if ok else crowd.goals[i].copy()
+
+    def new_goals(self, rng: np.random.Generator, crowd: Crowd, humans: np.ndarray) -> np.ndarray:
+        """:meth:`new_goal` of each of ``humans`` in turn, in one compiled call."""
+        return goals_on_circle(
+            rng,
+            self.radius,
+            self.goal_noise * crowd.v_pref[humans].astype(float),
+            humans.astype(np.int64),
+            crowd.positions,
+            crowd.goals,
+            crowd.radii,
+            crowd.fixed,
+            crowd.fixed_r,
+            self.gap,
+            PLACEMENT_TRIES,
+        )
 
     def respawn(
         self, rng: np.random.Generator, crowd: Crowd, i: int

@@ -197,3 +197,27 @@ def goal_on_circle(
         if _clear_of(g, radii[i], pos, goals, radii, pos.shape[0], i, fixed, fixed_r, gap):
             return g, True
     return g, False
+
+
+@nb.njit(cache=True)
+def goals_on_circle(
+    rng, radius, widths, humans, pos, goals, radii, fixed, fixed_r, gap, tries
+):  # pragma: no cover - compiled
+    """:func:`goal_on_circle` for each of ``humans`` in turn (noise width ``widths[n]``, m).
+
+    Each draw sees the goals drawn before it; a human with no clear goal in ``tries`` draws
+    keeps its own. Returns the goals ``(len(humans), 2)``; ``goals`` is not written.
+    """
+    goals = goals.copy()
+    out = np.empty((humans.shape[0], 2))
+    for n in range(humans.shape[0]):
+        i = humans[n]
+        g, ok = goal_on_circle(
+            rng, radius, widths[n], i, pos, goals, radii, fixed, fixed_r, gap, tries
+        )
+        if ok:
+            goals[i, 0] = g[0]
+            goals[i, 1] = g[1]
+        out[n, 0] = goals[i, 0]
+        out[n, 1] = goals[i, 1]
+    return out

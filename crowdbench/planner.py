@@ -20,6 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from crowdbench.config import build, describe, to_dict
+from crowdbench.kinematics import goal_velocity_kernel
 
 Observation = dict[str, np.ndarray]
 
@@ -109,11 +110,8 @@ def preferred_velocity(obs: Observation, speed: np.ndarray | None = None) -> np.
     an agent closer to its goal than one second of travel heads there at the speed that
     reaches it in one second, and one on its goal stands still.
     """
-    to_goal = (obs["goal"] - obs["position"]).astype(np.float32)
-    if speed is None:
-        speed = obs["v_max"][:, 0]
-    dist = np.sqrt((to_goal * to_goal).sum(axis=1, dtype=np.float32))
-    scale = np.ones_like(dist)
-    far = dist > speed
-    scale[far] = speed[far] / dist[far]
-    return (to_goal * scale[:, None]).astype(np.float32)
+    goal, position = np.asarray(obs["goal"]), np.asarray(obs["position"])
+    speed = np.asarray(obs["v_max"])[:, 0] if speed is None else np.asarray(speed)
+    out = np.empty((goal.shape[0], 2), dtype=np.float32)
+    goal_velocity_kernel(goal, position, speed, out)  # one compiled pass, numpy's arithmetic
+    return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -324,3 +325,26 @@ def test_a_circle_too_small_for_its_crowd_is_a_config_error():
             np.random.default_rng(0), np.full(5, 0.3), np.zeros((0, 2)), np.zeros(0),
             np.zeros((0, 4)),
         )  # fmt: skip
+
+
+@pytest.mark.parametrize("suite", ["high_density", "square_crossing", "corridor", "bottleneck"])
+def test_new_goals_draw_in_turn_as_new_goal_with_the_goals_written_back(suite):
+    """A whole switch time's goals in one call (compiled for the circle) are the goals, and
+    the random stream, that calling ``new_goal`` human after human gives."""
+    layout = resolve_scenario(suite).layout
+    for seed in range(5):
+        crowd = _crowd(20, seed)
+        humans = np.array([0, 3, 4, 9, 10, 11, 17, 19])
+        one_by_one, rng_a = dataclasses.replace(crowd, goals=crowd.goals.copy()), rng_of(seed)
+        for j in humans:
+            one_by_one.goals[j] = layout.new_goal(rng_a, one_by_one, int(j))
+        before = crowd.goals.copy()
+        rng_b = rng_of(seed)
+        got = layout.new_goals(rng_b, crowd, humans)
+        assert got.tobytes() == one_by_one.goals[humans].tobytes()
+        np.testing.assert_array_equal(crowd.goals, before)  # the crowd's own are not written
+        assert rng_a.random() == rng_b.random()  # the stream went on alike
+
+
+def rng_of(seed: int) -> np.random.Generator:
+    return np.random.default_rng(100 + seed)
