@@ -433,3 +433,41 @@ def test_a_run_folder_resumes_only_under_its_own_config(tmp_path):
     # how long it runs may change: 64 -> 96 steps goes on from the state
     path = train(_tiny_config(tmp_path, total_steps=96), run)
     assert json.loads(path.with_suffix(".json").read_text())["steps"] == 96
+
+
+def test_a_later_learning_rate_change_resumes_and_takes_effect(tmp_path):
+    """A rate change added mid-run resumes when it leaves the steps trained so far as they
+    were; one that would have changed them is refused. The optimizer runs at the new rate."""
+    from crowdbench.training.config import learning_rate_at
+    from crowdbench.training.train import AMENDED, train
+
+    ppo = {"num_steps_per_env": 8, "learning_rate": 1e-3}
+    run = tmp_path / "run"
+    train(_tiny_config(tmp_path, ppo=ppo), run)  # 64 steps at 1e-3
+    past = {**ppo, "learning_rate_steps": {32: 1e-4}}  # would have changed steps 32-64
+    with pytest.raises(ConfigError, match="another config .*differs in ppo"):
+        train(_tiny_config(tmp_path, ppo=past, total_steps=96), run)
+    later = {**ppo, "learning_rate_steps": {64: 1e-4}}
+    path = train(_tiny_config(tmp_path, ppo=later, total_steps=96), run)
+    state = torch.load(run / "checkpoints" / "last.pt", weights_only=True)
+    assert [g["lr"] for g in state["optimizer_state_dict"]["param_groups"]] == [1e-4]
+    amended = [json.loads(line) for line in (run / AMENDED).read_text().splitlines()]
+    assert amended == [{"steps": 64, "learning_rate_steps": {"64": 1e-4}, "before": {}}]
+    info = json.loads(path.with_suffix(".json").read_text())
+    assert info["amended"] == amended and info["steps"] == 96
+    # the amended config is the folder's now: it resumes under it without a new record
+    train(_tiny_config(tmp_path, ppo=later, total_steps=128), run)
+    assert len((run / AMENDED).read_text().splitlines()) == 1
+    assert learning_rate_at(later, 63) == 1e-3 and learning_rate_at(later, 64) == 1e-4
+
+
+def test_learning_rate_steps_are_checked(tmp_path):
+    from crowdbench.training.train import load_config
+
+    for bad, why in (({0: 1e-4}, "steps >= 1"), ({10: -1.0}, "rate > 0")):
+        ppo = {"learning_rate_steps": bad}
+        with pytest.raises(ConfigError, match=f"tiny.yaml: ppo: learning_rate_steps: .*{why}"):
+            load_config(_tiny_config(tmp_path, ppo=ppo))
+    ppo = {"learning_rate_steps": {10: 1e-4}, "schedule": "adaptive"}
+    with pytest.raises(ConfigError, match="needs schedule: fixed"):
+        load_config(_tiny_config(tmp_path, ppo=ppo))

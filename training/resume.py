@@ -33,7 +33,8 @@ import yaml
 RESUME_ROOT = Path(__file__).resolve().parent / "resume"
 STATE = Path("checkpoints") / "last.pt"
 PROGRESS = "progress.jsonl"
-KEPT_FILES = ("config.yaml", "init_from.json", "evaluations.jsonl")  # copied as they are
+# copied as they are
+KEPT_FILES = ("config.yaml", "init_from.json", "evaluations.jsonl", "amended.jsonl")
 SNAPSHOTS = "snapshots"  # kept snapshots' weights, under training/resume/NAME/
 WEIGHT_KEYS = ("iter", "actor_state_dict", "critic_state_dict", "env_steps", "wall_time")
 DEFAULT_ROWS = 2000  # iterations kept of the progress log: enough for its curves

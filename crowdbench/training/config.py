@@ -42,6 +42,31 @@ class PPOConfig:
         "fixed", doc="learning-rate schedule (adaptive: rsl-rl's KL-based)"
     )
     desired_kl: float = param(0.01, gt=0.0, doc="target KL of the adaptive schedule")
+    learning_rate_steps: dict[int, float] = param(
+        factory=dict,
+        unit="env steps: rate",
+        doc="later fixed rates: from each count of env steps on (of the policy's whole "
+        "training, a warm start's init_steps included), its rate; {} keeps learning_rate",
+    )
+
+    def __post_init__(self) -> None:
+        for steps, rate in self.learning_rate_steps.items():
+            if steps < 1 or not rate > 0:
+                raise ValueError(
+                    f"learning_rate_steps: {steps}: {rate}: expected steps >= 1 and a rate > 0"
+                )
+        if self.learning_rate_steps and self.schedule != "fixed":
+            raise ValueError("learning_rate_steps needs schedule: fixed")
+
+
+def learning_rate_at(ppo: dict[str, Any], steps: int) -> float:
+    """The learning rate of ``ppo`` (a :class:`PPOConfig` as a dict) after ``steps`` env steps."""
+    rate = float(ppo.get("learning_rate", PPOConfig.learning_rate))
+    changes = sorted((int(k), float(v)) for k, v in (ppo.get("learning_rate_steps") or {}).items())
+    for start, later in changes:
+        if start <= steps:
+            rate = later
+    return rate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,12 +194,31 @@ OPERATIONAL_KEYS = frozenset(
 """Keys a resumed run may change: how long and how it runs, not what it learns."""
 
 
-def resume_mismatch(saved: dict[str, Any], cfg: TrainConfig) -> list[str]:
+def resume_mismatch(saved: dict[str, Any], cfg: TrainConfig, steps: int = 0) -> list[str]:
     """The keys (outside :data:`OPERATIONAL_KEYS`) where a run folder's saved config differs.
 
-    ``saved`` is the run's ``config.yaml`` as written when it started; an empty list means
-    the run may resume under ``cfg``.
+    ``saved`` is the run's ``config.yaml``; an empty list means the run may resume under
+    ``cfg``. ``steps`` is how far the policy has trained (a warm start's steps included): a
+    ``ppo.learning_rate_steps`` that gives the rates the saved one gave up to there is no
+    difference (a later rate change, added mid-run, leaves what was trained as it was).
     """
     now = to_dict(cfg)
     keys = (set(saved) | set(now)) - OPERATIONAL_KEYS
-    return sorted(k for k in keys if saved.get(k) != now.get(k))
+    differ = sorted(k for k in keys if saved.get(k) != now.get(k))
+    old_ppo, new_ppo = saved.get("ppo") or {}, now["ppo"]
+    if "ppo" in differ and _same_past(old_ppo, new_ppo, steps):
+        differ.remove("ppo")
+    return differ
+
+
+def _same_past(old: dict[str, Any], new: dict[str, Any], steps: int) -> bool:
+    """Whether two PPO configs differ only in rates for iterations from ``steps`` on.
+
+    An iteration takes the rate of the step count it starts at: those trained so far all
+    started before ``steps``.
+    """
+    rest = [{k: v for k, v in p.items() if k != "learning_rate_steps"} for p in (old, new)]
+    if rest[0] != rest[1]:
+        return False
+    starts = {0} | {int(k) for p in (old, new) for k in (p.get("learning_rate_steps") or {})}
+    return all(learning_rate_at(old, s) == learning_rate_at(new, s) for s in starts if s < steps)

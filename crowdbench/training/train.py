@@ -54,6 +54,7 @@ from crowdbench.config import ConfigError, to_dict
 from crowdbench.training.config import PPOConfig as PPOConfig
 from crowdbench.training.config import (
     TrainConfig,
+    learning_rate_at,
     load_config,
     resume_mismatch,
     rsl_config,
@@ -65,6 +66,7 @@ from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
 
 CHECKPOINT = Path("checkpoints") / "last.pt"
 PROGRESS = "progress.jsonl"
+AMENDED = "amended.jsonl"  # rate changes added to the config mid-run (amend_schedule)
 FINAL_WINDOW = 1000  # episodes over which the final training rates are reported
 
 
@@ -200,12 +202,16 @@ def train(
     ckpt = out / CHECKPOINT
     if resume and ckpt.exists() and (out / "config.yaml").is_file():
         saved = yaml.safe_load((out / "config.yaml").read_text()) or {}
-        differ = resume_mismatch(saved, cfg)
+        trained = int(read_checkpoint(ckpt).get("env_steps", 0)) + init_steps(out)
+        differ = resume_mismatch(saved, cfg, trained)
         if differ:
             raise ConfigError(
                 f"{out} holds a run of another config (it differs in {', '.join(differ)}): "
                 "give a new --out, or --no-resume to start this folder afresh"
             )
+        before = (saved.get("ppo") or {}).get("learning_rate_steps") or {}
+        if before != cfg.ppo.learning_rate_steps:  # a later rate change: the past stays as it was
+            amend_schedule(out, saved, cfg, trained)
     if not (resume and ckpt.exists()):
         (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
     runner, env = make_runner(cfg, out / "tb")
@@ -222,9 +228,13 @@ def train(
     snapshots_done = runner.env_steps // cfg.snapshot_steps if cfg.snapshot_steps else 0
     stop_signal: list[int] = []
 
+    ppo, offset = to_dict(cfg.ppo), init_steps(out)
+    set_learning_rate(runner, learning_rate_at(ppo, runner.env_steps + offset))
+
     def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
         nonlocal last_save, snapshots_done
         log.write(r, env, stats)
+        set_learning_rate(r, learning_rate_at(ppo, r.env_steps + offset))  # the next one's
         if time.monotonic() - last_save >= cfg.checkpoint_minutes * 60:
             r.save(ckpt)
             last_save = time.monotonic()
@@ -246,6 +256,35 @@ def train(
         )
         raise SystemExit(128 + stop_signal[0])
     return export_run(runner, env, cfg, out, log.final_rates())
+
+
+def init_steps(out: Path) -> int:
+    """Env steps the run's policy had trained before the run began (its warm start's)."""
+    origin = out / "init_from.json"
+    return int(json.loads(origin.read_text())["init_steps"]) if origin.is_file() else 0
+
+
+def set_learning_rate(runner: CrowdRunner, rate: float) -> None:
+    """Set the optimizer's learning rate (a resumed optimizer brings back its saved one)."""
+    runner.alg.learning_rate = rate
+    for group in runner.alg.optimizer.param_groups:
+        group["lr"] = rate
+
+
+def amend_schedule(out: Path, saved: dict[str, Any], cfg: TrainConfig, trained: int) -> None:
+    """Record a rate change added mid-run, after ``trained`` steps of the policy's training.
+
+    ``config.yaml`` becomes ``cfg``; ``amended.jsonl`` gets when, and the schedule before.
+    """
+    entry = {
+        "steps": trained,
+        "learning_rate_steps": to_dict(cfg.ppo)["learning_rate_steps"],
+        "before": (saved.get("ppo") or {}).get("learning_rate_steps", {}),
+    }
+    with open(out / AMENDED, "a") as f:
+        f.write(json.dumps(entry) + "\n")
+    (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+    print(f"{out}: from {trained} steps on, learning rates {entry['learning_rate_steps']}")
 
 
 def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
@@ -345,6 +384,8 @@ def export_run(
     }
     if (out / "init_from.json").exists():  # a warm start: say from what
         meta.update(json.loads((out / "init_from.json").read_text()))
+    if (out / AMENDED).exists():  # rate changes added mid-run: when
+        meta["amended"] = [json.loads(line) for line in (out / AMENDED).read_text().splitlines()]
     if exported_from is not None:
         meta["exported_from"] = exported_from
     actor = runner.alg.get_policy()
