@@ -235,7 +235,12 @@ class CrowdBatch:
             st.goals,
         )
         v = bodies.velocities
-        events = step_events(
+        n_r = sc.n_robots
+        flags = np.zeros((7, n_b, n_r), np.bool_)
+        dist_now = np.empty((n_b, n_r))
+        arrived = np.zeros((n_b, n_a - n_r), np.bool_)
+        world = np.zeros((3, n_b), np.bool_)
+        n_attention = step_events(
             d,
             st.radii,
             st.goals,
@@ -251,8 +256,11 @@ class CrowdBatch:
             sc.max_steps,
             sc.flow_enabled,
             sc.switch_period,
+            flags,
+            dist_now,
+            arrived,
+            world,
         )
-        flags, dist_now, arrived, world, n_attention = events
         terms = batch_reward_terms(sc.reward, st, d[0], flags[3], flags[4], dist_now)
         st.dist_goal[:] = dist_now
         if sc.unicycles.size:  # a unicycle's heading is its own, whatever contacts do to it

@@ -154,11 +154,13 @@ class CrowdEnv(ParallelEnv):
         return self._observe(self.agents), infos
 
     def _observe(self, names: list[str]) -> dict[str, dict[str, np.ndarray]]:
-        """Each agent's own copy of its rows of the stacked observation."""
+        """Each agent's rows of the stacked observation, its own to keep or write into.
+
+        They are views: the stacked arrays are made afresh every step, and the sim reads
+        only the rows of the agents it drives, never an agent's (an agent is controlled).
+        """
         obs = self._obs
-        return {
-            n: {key: obs[key][where].copy() for key, where in self._rows[n].items()} for n in names
-        }
+        return {n: {key: obs[key][where] for key, where in self._rows[n].items()} for n in names}
 
     def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
         """Apply the controlled agents' desired velocities and step every agent once."""
@@ -170,7 +172,7 @@ class CrowdEnv(ParallelEnv):
             if name not in actions:
                 raise KeyError(f"no action for live agent {name!r}")
             a = np.asarray(actions[name], dtype=float).reshape(-1)
-            if a.shape != (2,) or not (math.isfinite(a[0]) and math.isfinite(a[1])):
+            if a.shape != (2,) or not all(map(math.isfinite, a.tolist())):
                 raise ValueError(
                     f"action of {name!r} must be 2 finite numbers, got {actions[name]!r}"
                 )
@@ -183,7 +185,7 @@ class CrowdEnv(ParallelEnv):
         self._obs = sim.observations()
         live = self.agents
         rewards, terms, truncs, infos = {}, {}, {}, {}
-        episode_over = sim.done
+        episode_over = None  # sim.done, asked only for a live human
         now = sim.time
         n_robots = sim.n_robots
         for name in live:
@@ -211,6 +213,8 @@ class CrowdEnv(ParallelEnv):
                     "time": now,
                 }
             else:
+                if episode_over is None:
+                    episode_over = sim.done
                 rewards[name] = 0.0
                 terms[name] = False
                 truncs[name] = episode_over

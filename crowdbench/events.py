@@ -64,22 +64,21 @@ class BatchStep:
 
     def world(self, b: int) -> StepResult:
         """World ``b``'s result (its arrays are views of the batch's)."""
-        col_h, col_w, col_r, col, success, term, live = self.flags[:, b]
-        d_h, d_w, d_r = self.distances[:, b]
+        f, d = self.flags, self.distances
         return StepResult(
             self.rewards[b],
             {k: v[b] for k, v in self.reward_terms.items()},
-            d_h,
-            d_w,
-            d_r,
-            col,
-            col_h,
-            col_w,
-            col_r,
-            success,
-            term,
+            d[0, b],
+            d[1, b],
+            d[2, b],
+            f[3, b],
+            f[0, b],
+            f[1, b],
+            f[2, b],
+            f[4, b],
+            f[5, b],
             bool(self.truncated[b]),
-            live,
+            f[6, b],
         )
 
     def worlds(self) -> list[StepResult]:
@@ -149,6 +148,7 @@ def batch_reward_terms(
 def step_events(
     d, radii, goals, positions, velocities, angle, headings, t_step, dt,
     robot_done, robot_time, history, max_steps, flow, switch_period,
+    flags, dist_now, arrived, world,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Events and bookkeeping of the step each world of a batch just took.
 
@@ -163,23 +163,19 @@ def step_events(
         history: ``(B, T, R, 2)``; row ``t_step`` receives the robots' positions.
         max_steps: the time limit (steps).
         flow, switch_period: whether the crowd flows, and its goal-switch period (steps).
+        flags, dist_now, arrived, world: the outputs (below), made by the caller (a kernel's
+            returned arrays cost more to hand back than to make).
 
-    Returns:
-        ``flags`` ``(7, B, R)``: collision with a human, a wall, a robot, any collision,
-        success, terminated, and whether the robot was in its world before the step
-        (``robot_done`` as it was); each robot's distance to its goal now ``(B, R)`` (m);
-        which humans are within their radius of their goal ``(B, A - R)``; ``(3, B)`` flags
-        of each world: a human arrived, the time limit is reached, Python has to look at it
-        (a robot finished, the time is up, or the crowd's flow has work); and how many
-        worlds Python has to look at. Few arrays, as each one a kernel returns costs its
-        conversion.
+    Writes ``flags`` ``(7, B, R)``: collision with a human, a wall, a robot, any collision,
+    success, terminated, and whether the robot was in its world before the step
+    (``robot_done`` as it was); ``dist_now``, each robot's distance to its goal now
+    ``(B, R)`` (m); ``arrived``, which humans are within their radius of their goal
+    ``(B, A - R)``; ``world`` ``(3, B)``, flags of each world: a human arrived, the time
+    limit is reached, Python has to look at it (a robot finished, the time is up, or the
+    crowd's flow has work). Returns how many worlds Python has to look at.
     """
     n_b, n_r = robot_done.shape
     n_a = radii.shape[1]
-    flags = np.zeros((7, n_b, n_r), np.bool_)
-    dist_now = np.empty((n_b, n_r))
-    arrived = np.zeros((n_b, n_a - n_r), np.bool_)
-    world = np.zeros((3, n_b), np.bool_)
     n_attention = 0
     for b in range(n_b):
         t_step[b] += 1
@@ -226,4 +222,4 @@ def step_events(
         world[1, b] = truncated
         world[2, b] = n_done > 0 or truncated or switch
         n_attention += world[2, b]
-    return flags, dist_now, arrived, world, n_attention
+    return n_attention

@@ -115,6 +115,42 @@ def make_groups(
     return groups
 
 
+def fused(groups: Sequence[Group]) -> list[Group]:
+    """The groups a step calls: ``groups`` in order, where one call may drive several.
+
+    Each run of neighbouring groups (consecutive rows, equal ``K`` and ``M``) whose planners
+    are :attr:`crowdbench.planner.Planner.stateless`, of one class and of equal params, is
+    joined. The joined group's planner is the first one's (the others are reset but not called), its
+    key the keys joined by ``+``; every row gets the velocity its own planner gives it.
+    """
+    out: list[Group] = []
+    for g in groups:
+        last = out[-1] if out else None
+        if (
+            last is not None
+            and g.planner is not None
+            and last.planner is not None
+            and type(g.planner).stateless
+            and type(g.planner) is type(last.planner)
+            and g.planner.params == last.planner.params
+            and (g.max_neighbors, g.max_obstacles) == (last.max_neighbors, last.max_obstacles)
+            and len(last.rows)
+            and len(g.rows)
+            and isinstance(last.selector, slice)
+            and isinstance(g.selector, slice)
+            and int(g.rows[0]) == int(last.rows[-1]) + 1
+        ):
+            out[-1] = dataclasses.replace(
+                last,
+                key=f"{last.key}+{g.key}",
+                rows=np.concatenate([last.rows, g.rows]),
+                sensing_range=np.concatenate([last.sensing_range, g.sensing_range]),
+            )
+        else:
+            out.append(g)
+    return out
+
+
 def call_planner(planner: Planner, obs: Observation, key: str) -> np.ndarray:
     """Call ``planner.act`` and check its answer: ``(N, 2)`` finite velocities (m/s)."""
     n = obs["position"].shape[0]

@@ -49,7 +49,7 @@ class NoParams:
 
 
 class Planner(ABC):
-    """Base class of every planner: batch-first and stateless unless it says otherwise.
+    """Base class of every planner: batch-first; stateless only where it says so.
 
     Subclasses set ``Params`` to a frozen dataclass declared with
     :func:`crowdbench.config.param`; the constructor takes its fields as keyword arguments
@@ -58,6 +58,10 @@ class Planner(ABC):
     """
 
     Params: ClassVar[type] = NoParams
+    stateless: ClassVar[bool] = False
+    """``True``: a row's velocity depends on that row's observation, ``dt`` and the params
+    alone, bit for bit (no state, no other rows, any ``N`` whatever :meth:`reset` was told), so
+    two planners of one class with equal params may drive their groups in one call."""
     learner: ClassVar[str | None] = None
     """A trainable planner's :class:`crowdbench.training.learner.Learner`, as
     ``"module:attribute"`` (imported only by ``crowdbench train``); ``None``: not trainable."""

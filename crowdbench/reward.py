@@ -68,19 +68,25 @@ def reward_terms(
         curvature = -spec.w_smooth * np.where(
             p > spec.curvature_threshold, spec.curvature_scale * p, 0.0
         )
-    event, discomfort, progress, total = _base_terms(
+    shape = d_min.shape
+    event, discomfort, progress, total = (
+        np.empty(shape),
+        np.empty(shape),
+        np.empty(shape),
+        np.empty(shape),
+    )  # made here: a kernel's returned arrays cost more to hand back than to make
+    _base_terms(
         np.ascontiguousarray(collided, dtype=np.bool_),
         np.ascontiguousarray(reached, dtype=np.bool_),
         d_min,
         np.ascontiguousarray(dist_prev, dtype=float),
         np.ascontiguousarray(dist_now, dtype=float),
         np.ascontiguousarray(curvature),
-        float(spec.collision),
-        float(spec.goal),
-        float(spec.discomfort_distance),
-        float(spec.discomfort_offset),
-        float(spec.discomfort_slope),
-        float(spec.progress),
+        *spec.scalars,
+        event,
+        discomfort,
+        progress,
+        total,
     )
     return {
         "event": event,
@@ -105,18 +111,18 @@ def _base_terms(
     offset,
     slope,
     c_progress,
+    event,
+    discomfort,
+    progress,
+    total,
 ):  # pragma: no cover - compiled
-    """The event, discomfort and progress terms of each robot, and the total.
+    """Write the event, discomfort and progress terms of each robot, and the total.
 
     docs/definitions.md §5.
 
-    Arrays of any one shape, C-contiguous; the results have that shape.
+    Arrays of any one shape, C-contiguous; the four outputs too.
     """
     n = d_min.size
-    event = np.empty(d_min.shape)
-    discomfort = np.empty(d_min.shape)
-    progress = np.empty(d_min.shape)
-    total = np.empty(d_min.shape)
     _flat_terms(
         collided.reshape(n),
         reached.reshape(n),
@@ -135,7 +141,6 @@ def _base_terms(
         progress.reshape(n),
         total.reshape(n),
     )
-    return event, discomfort, progress, total
 
 
 @nb.njit(cache=True)

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from crowdbench.groups import Group, make_groups
+from crowdbench.groups import Group, fused, make_groups
 from crowdbench.observation import ObservationShape, rows_index
 from crowdbench.planner import Planner
 from crowdbench.scenario import Scenario
@@ -66,7 +66,8 @@ class Scene:
         )
         # each group's rows of a one-world observation of every agent: views when consecutive
         self.selectors = [g.selector for g in self.groups]
-        # the groups a planner drives: (planner, group, its index, its selector)
+        # the calls a step makes: (planner, group, its index, its selector), a stateless
+        # planner's neighbouring groups joined (groups.fused)
         self.driven: list[tuple[Planner, Group, dict[str, tuple], slice | np.ndarray]] = []
         self.group_index = [
             rows_index(
@@ -76,9 +77,14 @@ class Scene:
             )
             for g, sel in zip(self.groups, self.selectors, strict=True)
         ]
-        for g, index, sel in zip(self.groups, self.group_index, self.selectors, strict=True):
-            if g.planner is not None:
-                self.driven.append((g.planner, g, index, sel))
+        for g in fused([g for g in self.groups if g.planner is not None]):
+            index = rows_index(
+                g.selector,
+                None if g.max_neighbors == self.k_max else g.max_neighbors,
+                None if g.max_obstacles == self.m_max else g.max_obstacles,
+            )
+            assert g.planner is not None
+            self.driven.append((g.planner, g, index, g.selector))
         world = scenario.world
         self.wall_half = world.wall_thickness / 2
         self.swept = world.collision_check == "swept"

@@ -173,7 +173,8 @@ class CrowdSim:
     @property
     def done(self) -> bool:
         """Every robot finished, or the time limit passed."""
-        return bool(self.robot_done.all()) or self.t_step >= self.max_steps
+        st, b = self._batch.state, self._b
+        return all(st.robot_done[b].tolist()) or int(st.t_step[b]) >= self.max_steps
 
     def observations(self) -> Observation:
         """Every agent's observation, stacked ``(A, ...)`` with ``K_max`` / ``M_max`` rows."""

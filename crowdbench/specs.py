@@ -11,6 +11,7 @@ compiles nothing.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, Literal
 
@@ -243,6 +244,21 @@ class RewardSpec:
     w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
     curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")
     curvature_scale: float = param(1.0, doc="lam_c")
+
+    @functools.cached_property
+    def scalars(self) -> tuple[float, float, float, float, float, float]:
+        """``(collision, goal, discomfort_distance, offset, slope, progress)`` as floats.
+
+        Made once: the reward is computed every step.
+        """
+        return (
+            float(self.collision),
+            float(self.goal),
+            float(self.discomfort_distance),
+            float(self.discomfort_offset),
+            float(self.discomfort_slope),
+            float(self.progress),
+        )
 
 
 PUBLISHED_REWARD = RewardSpec(

@@ -14,6 +14,8 @@ class Linear(Planner):
     safety, and the upper bound on efficiency.
     """
 
+    stateless = True
+
     def sensing(self) -> Sensing:
         """Linear needs no neighbours."""
         return Sensing(range=0.0, max_neighbors=0, max_obstacles=0)

@@ -144,6 +144,7 @@ class ORCA(Planner):
     """
 
     Params = ORCAParams
+    stateless = True  # one compiled pass per row
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)

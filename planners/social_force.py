@@ -291,6 +291,7 @@ class SocialForce(Planner):
     """
 
     Params = SocialForceParams
+    stateless = True  # one compiled pass per row
     params: SocialForceParams
 
     def sensing(self) -> Sensing:

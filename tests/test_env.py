@@ -224,3 +224,35 @@ def test_unicycle_robot_turns_at_most_its_turn_rate():
 class _Sideways(crowdbench.Planner):
     def act(self, obs):
         return np.tile([1.0, 0.0], (len(obs["position"]), 1))
+
+
+@pytest.mark.parametrize("controlled", ["all", "robots"])  # the robot beside ORCA's crowd
+def test_writing_into_an_observation_changes_nothing_else(controlled):
+    """An agent's observation is its own: scribbling over it (every agent's, every step)
+    leaves the episode, the other agents' observations and the next steps as they were."""
+
+    def play(scribble: bool) -> list:
+        env = crowdbench.parallel_env("high_density", controlled=controlled)
+        obs, _ = env.reset(seed=5)
+        rng, trace = np.random.default_rng(1), []
+        for _ in range(40):
+            if not env.agents:
+                break
+            actions = {a: rng.uniform(-1, 1, 2) for a in env.agents}
+            kept = {a: {k: v.copy() for k, v in o.items()} for a, o in obs.items()}
+            if scribble:
+                for o in obs.values():
+                    for v in o.values():
+                        v[...] = 123.0
+            obs, rew, *_ = env.step(actions)
+            trace.append((kept, rew, env.sim.positions.copy()))
+        return trace
+
+    clean, dirty = play(False), play(True)
+    assert len(clean) == len(dirty) > 10
+    for (oa, ra, pa), (ob, rb, pb) in zip(clean, dirty, strict=True):
+        assert ra == rb
+        np.testing.assert_array_equal(pa, pb)
+        for agent in oa:
+            for key in oa[agent]:
+                np.testing.assert_array_equal(oa[agent][key], ob[agent][key])
