@@ -5,7 +5,8 @@ that nothing a planner does stops the run: an exception or ``sys.exit`` is caugh
 and recorded by the runner, a crash or ``os._exit`` ends the child alone, and a call that hangs
 (a compiled loop, a planner that catches or ignores signals) is ended by the parent, which kills
 the child once the call has run past the timeout. The child marks the start of each watched
-call in shared memory (:func:`watch`), so the parent needs nothing from the child to time it.
+call in shared memory (:func:`watch`), so the parent needs nothing from the child to time it;
+the time numba spends compiling a kernel inside a call is not counted (:class:`_CompileClock`).
 
 A child dies with its parent: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` on Linux, and elsewhere an
 idle child that sees its parent gone exits; a child closes the parent's file descriptors it is
@@ -18,6 +19,7 @@ import contextlib
 import ctypes
 import dataclasses
 import faulthandler
+import math
 import multiprocessing as mp
 import os
 import signal
@@ -28,6 +30,8 @@ from collections import deque
 from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
+
+import numba.core.event
 
 POLL = 0.02  # s: how often the parent checks its children's watched calls
 IDLE_CHECK = 1.0  # s: how often an idle child checks that its parent is alive
@@ -63,15 +67,43 @@ def watch() -> Iterator[None]:
     if beats is None:
         yield
         return
-    began = time.monotonic()
-    beats[_BEAT["slot"]] = began
+    slot = _BEAT["slot"]
+    beats[slot] = time.monotonic()
     try:
         yield
     finally:
-        beats[_BEAT["slot"]] = 0.0
+        began = beats[slot]  # moved on by the numba compiles the call made (_CompileClock)
+        beats[slot] = 0.0
     limit = _BEAT["timeout"]
     if limit and time.monotonic() - began > limit:
         raise CallTimeout(timeout_reason(limit))
+
+
+class _CompileClock(numba.core.event.Listener):
+    """Moves a watched call's start on by the time numba spends compiling during it.
+
+    A kernel's first call in a fresh checkout compiles it (seconds to a minute on a busy
+    machine, ORCA's the longest) and writes numba's cache: that is the first call's cost, not
+    the planner's, so it does not count against the timeout. Nested compiles count once.
+    """
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.started = 0.0
+        self.began = 0.0  # the watched call's start, while a compile holds the clock
+
+    def on_start(self, event: numba.core.event.Event) -> None:
+        self.depth += 1
+        beats, slot = _BEAT["beats"], _BEAT["slot"]
+        if self.depth == 1 and beats[slot]:  # inside a watched call: the parent waits
+            self.started, self.began = time.monotonic(), beats[slot]
+            beats[slot] = math.inf
+
+    def on_end(self, event: numba.core.event.Event) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.began:
+            _BEAT["beats"][_BEAT["slot"]] = self.began + time.monotonic() - self.started
+            self.began = 0.0
 
 
 def timeout_reason(seconds: float) -> str:
@@ -118,6 +150,7 @@ def _child(
         with contextlib.suppress(OSError):
             os.close(fd)
     _BEAT.update(beats=beats, slot=slot, timeout=timeout)
+    numba.core.event.register("numba:compile", _CompileClock())
 
     def tell(info: Any) -> None:
         conn.send(("info", info))

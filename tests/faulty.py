@@ -235,3 +235,17 @@ class Learned(Planner):
             os._exit(7)
         self.first = False
         return preferred_velocity(obs)
+
+
+class CompilesSlowly(Planner):
+    """Its first call spends 1.5 s compiling (a numba compile, as numba reports one), then
+    answers at once: the first call of a fresh checkout's kernels."""
+
+    def act(self, obs):
+        import numba.core.event
+
+        if not getattr(type(self), "compiled", False):
+            with numba.core.event.trigger_event("numba:compile", data={"dispatcher": None}):
+                time.sleep(1.5)
+            type(self).compiled = True
+        return preferred_velocity(obs)

@@ -196,3 +196,20 @@ def test_a_timeout_of_a_nanosecond_records_every_episode(tmp_path):
     recs = read_results(path)
     assert len(recs) == 2
     assert all("longer than 1e-09 s" in r["reason"] for r in recs)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_numba_compiling_in_a_call_does_not_count_against_its_timeout(tmp_path, workers):
+    """A kernel's first call compiles it (long on a busy machine): not the planner's time."""
+    path = run_suite(
+        SUITE,
+        ["faulty:CompilesSlowly"],
+        tmp_path,
+        seeds=1,
+        episodes=2,
+        workers=workers,
+        progress=False,
+        planner_timeout=0.5,
+    )
+    recs = read_results(path)
+    assert len(recs) == 2 and all(r["outcome"] != "planner_error" for r in recs), recs
