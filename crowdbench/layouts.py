@@ -24,7 +24,6 @@ from crowdbench.placement import (
     PLACEMENT_TRIES,
     crowded_message,
     draw_on_circle,
-    goal_on_circle,
     goals_on_circle,
     place_by_rejection,
     place_on_circle,
@@ -117,7 +116,7 @@ class CircleCrossing(Layout):
 
     CrowdSim's holonomic circle crossing (``CrowdSimVarNum``): each start and each
     respawned human is placed by :func:`draw_on_circle`; a goal switch draws a point of the
-    circle with CrowdSim's goal noise, clear of the others (:func:`goal_on_circle`).
+    circle with CrowdSim's goal noise, clear of the others (:func:`goals_on_circle`).
     """
 
     kind: ClassVar[str] = "circle_crossing"
@@ -187,20 +186,7 @@ class CircleCrossing(Layout):
 
         A human for whom no clear goal turns up in ``PLACEMENT_TRIES`` draws keeps its goal.
         """
-        goal, ok = goal_on_circle(
-            rng,
-            self.radius,
-            self.goal_noise * float(crowd.v_pref[i]),
-            i,
-            crowd.positions,
-            crowd.goals,
-            crowd.radii,
-            crowd.fixed,
-            crowd.fixed_r,
-            self.gap,
-            PLACEMENT_TRIES,
-        )
-        return goal if ok else crowd.goals[i].copy()
+        return self.new_goals(rng, crowd, np.array([i]))[0]
 
     def new_goals(self, rng: np.random.Generator, crowd: Crowd, humans: np.ndarray) -> np.ndarray:
         """:meth:`new_goal` of each of ``humans`` in turn, in one compiled call."""
