@@ -74,6 +74,13 @@ def main() -> None:
     parser.add_argument(
         "--skip-scored", action="store_true", help=f"skip states already in RUN/{EVALUATIONS}"
     )
+    parser.add_argument(
+        "--min-steps",
+        type=int,
+        default=0,
+        help="only the states of at least this many env steps of the run (a warm start's "
+        "not counted)",
+    )
     args = parser.parse_args()
     run = Path(args.out)
     done = scored(run, args.seed, args.episodes) if args.skip_scored else set()
@@ -90,6 +97,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for state in states(run):
             runner, _ = load_state(cfg, state)
+            if runner.env_steps < args.min_steps:
+                continue
             if (state.name, runner.env_steps) in done:
                 print(f"{state.name:<22} {runner.env_steps:>10}   (scored: {EVALUATIONS})")
                 continue
