@@ -94,11 +94,17 @@ def main() -> None:
         f"{'M_cdr':>6} {'F':>6}"
     )
     print("(the policy's mean action, as a planner acts)")
+    seen: dict[int, str] = {}  # steps -> state: last.pt is often the final snapshot again
     with tempfile.TemporaryDirectory() as tmp:
         for state in states(run):
             runner, _ = load_state(cfg, state)
             if runner.env_steps < args.min_steps:
                 continue
+            if runner.env_steps in seen:
+                same = seen[runner.env_steps]
+                print(f"{state.name:<22} {runner.env_steps:>10}   (the state of {same})")
+                continue
+            seen[runner.env_steps] = state.name
             if (state.name, runner.env_steps) in done:
                 print(f"{state.name:<22} {runner.env_steps:>10}   (scored: {EVALUATIONS})")
                 continue
