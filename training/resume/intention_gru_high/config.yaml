@@ -51,4 +51,6 @@ ppo:
   use_clipped_value_loss: true
   schedule: fixed
   desired_kl: 0.01
+  learning_rate_steps:
+    7000000: 4.0e-05
 init_from: null
