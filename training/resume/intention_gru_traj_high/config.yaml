@@ -53,4 +53,6 @@ ppo:
   use_clipped_value_loss: true
   schedule: fixed
   desired_kl: 0.01
+  learning_rate_steps:
+    7000000: 4.0e-05
 init_from: runs/train/intention_gru_high/checkpoints/step_5000160.pt
