@@ -358,7 +358,9 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
     lines = capsys.readouterr().out.splitlines()
     rows = [line.split() for line in lines if line.endswith(".pt", 0, line.find(" "))]
     assert [r[:2] for r in rows] == [["step_32.pt", "32"], ["step_64.pt", "64"], ["last.pt", "64"]]
-    for r in rows:  # success + collision + timeout of the 2 episodes, then M_cdr and F
+    # last.pt is the final snapshot again: named, not played twice
+    assert rows[2][2:] == ["(the", "state", "of", "step_64.pt)"]
+    for r in rows[:2]:  # success + collision + timeout of the 2 episodes, then M_cdr and F
         assert sum(float(x.rstrip("%")) for x in r[2:5]) == 100.0
         m_cdr, f = float(r[5]), float(r[6])
         assert (0.0 <= m_cdr <= 1.0 or m_cdr != m_cdr) and 0.0 <= f <= 1.0
