@@ -23,7 +23,7 @@ plays the next episode ``k + 1`` of the same seed; ``options={"episode": k}`` pi
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -82,8 +82,10 @@ class CrowdEnv(ParallelEnv):
             names = [f"robot_{i}" for i, r in enumerate(spec.robots) if r.planner is None]
         elif controlled == "all":
             names = list(self.possible_agents_all)
-        elif isinstance(controlled, str):
-            raise ValueError("controlled must be 'robots', 'all' or a list of agent names")
+        elif isinstance(controlled, str) or not isinstance(controlled, Iterable):
+            raise ValueError(
+                f"controlled must be 'robots', 'all' or a list of agent names, not {controlled!r}"
+            )
         else:
             names = list(controlled)
         unknown = [n for n in names if n not in self.possible_agents_all]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from conftest import with_humans
@@ -256,3 +258,16 @@ def test_writing_into_an_observation_changes_nothing_else(controlled):
         for agent in oa:
             for key in oa[agent]:
                 np.testing.assert_array_equal(oa[agent][key], ob[agent][key])
+
+
+@pytest.mark.parametrize(
+    ("controlled", "message"),
+    [
+        (None, "controlled must be 'robots', 'all' or a list of agent names, not None"),
+        ("robot_0", "controlled must be 'robots', 'all' or a list of agent names"),
+        (["robot_0", "human_99"], "unknown agents ['human_99']"),
+    ],
+)
+def test_a_bad_controlled_argument_says_what_is_allowed(controlled, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        crowdbench.parallel_env("low_density", controlled=controlled)
