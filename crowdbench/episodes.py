@@ -22,6 +22,7 @@ import threading
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
+import numba.core.event
 import numpy as np
 
 from crowdbench import pool
@@ -199,22 +200,46 @@ def deadline(seconds: float | None) -> Iterator[None]:
     """Raise :class:`PlannerTimeout` inside the block after ``seconds`` (main thread only).
 
     The in-process limit of a Ray task, whose parent cannot kill it; the local pool's children
-    are timed by their parent instead (:func:`crowdbench.pool.watch`).
+    are timed by their parent instead (:func:`crowdbench.pool.watch`). As there, the time numba
+    spends compiling inside the block is not counted (:class:`_AlarmHeldWhileCompiling`).
     """
     if not seconds or threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def expire(signum: int, frame: Any) -> None:
-        raise PlannerTimeout(f"planner call took longer than {seconds:g} s")
+        raise PlannerTimeout(pool.timeout_reason(seconds))
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
-        yield
+        with numba.core.event.install_listener("numba:compile", _AlarmHeldWhileCompiling()):
+            yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+
+
+class _AlarmHeldWhileCompiling(numba.core.event.Listener):
+    """Stops a :func:`deadline`'s alarm while numba compiles, then sets it for the time left.
+
+    A kernel's first compile is the checkout's cost, not the planner's (as
+    :class:`crowdbench.pool._CompileClock` has it for the pool). Nested compiles count once.
+    """
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.left = 0.0  # s: what the alarm had left when the outermost compile began
+
+    def on_start(self, event: numba.core.event.Event) -> None:
+        self.depth += 1
+        if self.depth == 1:
+            self.left, _ = signal.setitimer(signal.ITIMER_REAL, 0)
+
+    def on_end(self, event: numba.core.event.Event) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.left > 0:
+            signal.setitimer(signal.ITIMER_REAL, self.left)
 
 
 def robot_record(

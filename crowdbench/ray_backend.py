@@ -21,7 +21,8 @@ Planner timeouts: the parent cannot kill a Ray worker as the local pool's parent
 child, so each task arms a SIGALRM deadline around each planner call (``episodes.deadline``); a
 Ray task of a plain (non-actor) remote function runs on the main thread of its worker process,
 where that deadline works. The task checks this and refuses to run without it rather than run
-without a limit. A planner that blocks the signal (a compiled loop) is not stopped there.
+without a limit. A planner that blocks the signal (a compiled loop) is not stopped there. Time
+numba spends compiling is not counted, as in the local pool.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from pathlib import Path
 import faulty
 import pytest
 
-from crowdbench.episodes import MAX_REASON
+from crowdbench.episodes import MAX_REASON, PlannerTimeout, deadline
 from crowdbench.runner import read_results, run_suite
 from crowdbench.scenario import resolve_scenario
 from crowdbench.sim import CrowdSim
@@ -213,3 +213,19 @@ def test_numba_compiling_in_a_call_does_not_count_against_its_timeout(tmp_path, 
     )
     recs = read_results(path)
     assert len(recs) == 2 and all(r["outcome"] != "planner_error" for r in recs), recs
+
+
+def test_a_ray_tasks_deadline_does_not_count_numba_compiling_either():
+    """The Ray backend's in-process limit stops its alarm while numba compiles, then sets it
+    again for the time that was left: the compile passes, a slow call after it still ends."""
+    import numba.core.event
+
+    began = time.monotonic()
+    with pytest.raises(PlannerTimeout, match="longer than 0.5 s"), deadline(0.5):
+        with numba.core.event.trigger_event("numba:compile", data={"dispatcher": None}):
+            time.sleep(1.0)
+        time.sleep(0.3)  # within what the alarm had left: not yet past it
+        compiled_and_worked = time.monotonic() - began
+        time.sleep(5.0)
+    assert compiled_and_worked > 1.2
+    assert time.monotonic() - began < 3.0  # the alarm rang 0.5 s of planner time in
