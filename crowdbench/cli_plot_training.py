@@ -16,10 +16,23 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "plot-training",
         help="plot learning curves of a training run",
         description="Plot mean return, success and collision rates against environment steps "
-        "from a training run folder's progress.jsonl.",
+        "from a training run folder's progress.jsonl, with the held-out scores of its snapshots "
+        "(evaluations.jsonl, written by training/evaluate_snapshots.py) where it has them.",
     )
     p.add_argument("logdir", help="training run folder (or its progress.jsonl)")
     p.add_argument("--out", required=True, help="the figure (FILE.png)")
+    p.add_argument(
+        "--exported",
+        type=int,
+        metavar="STEPS",
+        help="draw a dashed line at this many env steps: the snapshot a policy was exported from",
+    )
+    p.add_argument(
+        "--until",
+        type=int,
+        metavar="STEPS",
+        help="plot only up to this many env steps (a run that went on after its export)",
+    )
     return p
 
 
@@ -38,6 +51,9 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in STATIC_SUFFIXES:
         raise ConfigError(f"--out {out}: learning curves are written as .png, .pdf or .svg")
+    for flag, value in (("--exported", args.exported), ("--until", args.until)):
+        if value is not None and value <= 0:
+            raise ConfigError(f"{flag} {value}: env steps must be positive")
     out_folder(out.parent)
-    print(f"wrote {plot_training(logdir, out)}")
+    print(f"wrote {plot_training(logdir, out, mark_steps=args.exported, until=args.until)}")
     return 0

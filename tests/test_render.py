@@ -287,6 +287,55 @@ def test_cli_plot_training(tmp_path):
         cli_plot_training.run(_cli("plot-training", str(tmp_path / "none"), "--out", "x.png"))
 
 
+def _scored(state: str, steps: int, success: float, seed: int = 500, episodes: int = 100) -> dict:
+    rates = {"success": success, "collision": 1 - success, "timeout": 0.0, "M_cdr": 0.2, "F": 0.3}
+    return {"state": state, "steps": steps, "seed": seed, "episodes": episodes, **rates}
+
+
+def test_held_out_scores_keep_the_main_protocol_and_one_line_per_state(tmp_path):
+    from crowdbench.training.curves import read_evaluations
+
+    assert read_evaluations(tmp_path) == []  # a run never scored
+    lines = [
+        _scored("step_2000.pt", 2000, 0.5),
+        _scored("step_1000.pt", 1000, 0.2),
+        _scored("step_1000.pt", 1000, 0.9, episodes=500),  # another protocol: left out
+        _scored("last.pt", 2000, 0.5),  # the final snapshot's state, scored again
+        _scored("step_3000.pt", 3000, 0.7),
+    ]
+    (tmp_path / "evaluations.jsonl").write_text(
+        "".join(json.dumps(r) + "\n" for r in lines) + '{"torn'
+    )
+    kept = read_evaluations(tmp_path)
+    assert [(r["steps"], r["success"], r["episodes"]) for r in kept] == [
+        (1000, 0.2, 100), (2000, 0.5, 100), (3000, 0.7, 100),
+    ]  # fmt: skip
+
+
+def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    rows = [
+        {"iteration": i, "env_steps": 480 * (i + 1), "episodes": 12, "return": 0.1 * i,
+         "success_rate": i / 40, "collision_rate": 1 - i / 40}
+        for i in range(40)
+    ]  # fmt: skip
+    (run / "progress.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    (run / "evaluations.jsonl").write_text(
+        "".join(json.dumps(_scored(f"step_{k}.pt", k, k / 20000)) + "\n" for k in (4800, 9600))
+    )
+    whole, cut = tmp_path / "whole.png", tmp_path / "cut.png"
+    assert cli_plot_training.run(_cli("plot-training", str(run), "--out", str(whole))) == 0
+    argv = ["plot-training", str(run), "--out", str(cut), "--until", "9600", "--exported", "4800"]
+    assert cli_plot_training.run(_cli(*argv)) == 0
+    a, b = (np.asarray(Image.open(p).convert("RGB"), dtype=int) for p in (whole, cut))
+    assert a.shape == b.shape and np.abs(a - b).sum() > 0
+    red = np.array([214, 39, 40])  # C3: the held-out points
+    assert (np.abs(a - red).max(axis=2) <= COLOR_TOLERANCE).sum() > 20
+    with pytest.raises(ConfigError, match="--until 0: env steps must be positive"):
+        cli_plot_training.run(_cli("plot-training", str(run), "--out", str(cut), "--until", "0"))
+
+
 SPEC = resolve_scenario("low_density")
 
 

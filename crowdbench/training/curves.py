@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +51,37 @@ def smoothed(rows: list[dict[str, Any]], key: str, window: int = SMOOTH_EPISODES
     return out
 
 
-def plot_training(logdir: str | Path, out_png: str | Path, mark_steps: int | None = None) -> Path:
+def read_evaluations(folder: str | Path) -> list[dict[str, Any]]:
+    """The held-out scores of a run's states, from ``folder/evaluations.jsonl``, by steps.
+
+    ``training/evaluate_snapshots.py`` writes one line a scored state (state, steps, seed,
+    episodes, success, collision, timeout, ``M_cdr``, ``F``). Only the protocol most lines use
+    (seed and episodes) is kept, one line per steps (a ``last.pt`` scored at a snapshot's steps
+    is the same state); none when the file is missing.
+    """
+    path = Path(folder) / "evaluations.jsonl"
+    if not path.is_file():
+        return []
+    rows = []
+    for line in path.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except ValueError:
+            continue
+    protocols = Counter((r.get("seed"), r.get("episodes")) for r in rows)
+    if not protocols:
+        return []
+    protocol = protocols.most_common(1)[0][0]
+    by_steps = {r["steps"]: r for r in rows if (r.get("seed"), r.get("episodes")) == protocol}
+    return [by_steps[k] for k in sorted(by_steps)]
+
+
+def plot_training(
+    logdir: str | Path,
+    out_png: str | Path,
+    mark_steps: int | None = None,
+    until: int | None = None,
+) -> Path:
     """Plot mean return, success rate and collision rate against environment steps.
 
     Args:
@@ -58,22 +89,41 @@ def plot_training(logdir: str | Path, out_png: str | Path, mark_steps: int | Non
         out_png: the figure to write.
         mark_steps: draw a dashed line at this many steps, labelled "exported" (a policy
             exported from a snapshot before the end of the run).
+        until: plot only the iterations (and held-out scores) up to this many environment
+            steps: a run that went on after the policy was shipped.
 
     Each curve is the mean over the last ~:data:`SMOOTH_EPISODES` finished training episodes
-    (stochastic policy), against the environment steps collected so far.
+    (stochastic policy), against the environment steps collected so far. Where the run folder
+    has held-out scores (:func:`read_evaluations`), the success and collision panels show them
+    as points: the deterministic policy of each scored state.
     """
     rows = read_progress(logdir)
+    folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
+    held_out = read_evaluations(folder)
+    if until is not None:
+        rows = [r for r in rows if r["env_steps"] <= until]
+        held_out = [r for r in held_out if r["steps"] <= until]
     out_png = Path(out_png)
     steps = np.array([r["env_steps"] for r in rows], dtype=float)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
     panels = [
-        ("return", "mean episode return"),
-        ("success_rate", "success rate"),
-        ("collision_rate", "collision rate"),
+        ("return", "mean episode return", None),
+        ("success_rate", "success rate", "success"),
+        ("collision_rate", "collision rate", "collision"),
     ]
-    for ax, (key, title) in zip(axes, panels, strict=True):
+    for ax, (key, title, held_key) in zip(axes, panels, strict=True):
         if rows:
-            ax.plot(steps, smoothed(rows, key), lw=1.5)
+            ax.plot(steps, smoothed(rows, key), lw=1.5, label="training episodes")
+        if held_key and held_out:
+            first = held_out[0]
+            ax.plot(
+                [r["steps"] for r in held_out],
+                [r[held_key] for r in held_out],
+                "o",
+                color="C3",
+                ms=4,
+                label=f"held out (deterministic, {first['episodes']} ep. of seed {first['seed']})",
+            )
         ax.set_title(title)
         ax.set_xlabel("environment steps")
         ax.grid(alpha=0.3)
@@ -81,8 +131,8 @@ def plot_training(logdir: str | Path, out_png: str | Path, mark_steps: int | Non
             ax.set_ylim(-0.02, 1.02)
         if mark_steps is not None:
             ax.axvline(mark_steps, color="0.3", ls="--", lw=1, label=f"exported ({mark_steps:.3g})")
+        if mark_steps is not None or (held_key and held_out):
             ax.legend(loc="best", fontsize=8)
-    folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
     name = folder.name
     if (folder / "config.yaml").exists():  # a run folder: its config names the run
         name = yaml.safe_load((folder / "config.yaml").read_text()).get("name", name)
