@@ -271,15 +271,20 @@ def test_cli_render(results, tmp_path, capsys):
         _cli("render", str(results), "--episode", "0-0", "--out", str(out))
 
 
-def test_cli_plot_training(tmp_path):
-    run = tmp_path / "run"
-    run.mkdir()
+def _training_run(folder: Path, iterations: int) -> Path:
+    """A run folder whose progress log has ``iterations`` rows of 480 env steps."""
+    folder.mkdir()
     rows = [
         {"iteration": i, "env_steps": 480 * (i + 1), "episodes": 12, "return": 0.1 * i,
-         "success_rate": i / 20, "collision_rate": 1 - i / 20}
-        for i in range(20)
+         "success_rate": i / iterations, "collision_rate": 1 - i / iterations}
+        for i in range(iterations)
     ]  # fmt: skip
-    (run / "progress.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    (folder / "progress.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return folder
+
+
+def test_cli_plot_training(tmp_path):
+    run = _training_run(tmp_path / "run", 20)
     out = tmp_path / "curves.png"
     assert cli_plot_training.run(_cli("plot-training", str(run), "--out", str(out))) == 0
     assert Image.open(out).size[0] > 500
@@ -313,14 +318,7 @@ def test_held_out_scores_keep_the_main_protocol_and_one_line_per_state(tmp_path)
 
 
 def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
-    run = tmp_path / "run"
-    run.mkdir()
-    rows = [
-        {"iteration": i, "env_steps": 480 * (i + 1), "episodes": 12, "return": 0.1 * i,
-         "success_rate": i / 40, "collision_rate": 1 - i / 40}
-        for i in range(40)
-    ]  # fmt: skip
-    (run / "progress.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    run = _training_run(tmp_path / "run", 40)
     (run / "evaluations.jsonl").write_text(
         "".join(json.dumps(_scored(f"step_{k}.pt", k, k / 20000)) + "\n" for k in (4800, 9600))
     )

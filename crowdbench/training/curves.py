@@ -23,6 +23,11 @@ def read_progress(logdir: str | Path) -> list[dict[str, Any]]:
     path = Path(logdir)
     if path.is_dir():
         path = path / "progress.jsonl"
+    return _json_lines(path)
+
+
+def _json_lines(path: Path) -> list[dict[str, Any]]:
+    """The JSON lines of a log that a run appends to; a torn line is skipped."""
     rows = []
     for line in path.read_text().splitlines():
         try:
@@ -62,12 +67,7 @@ def read_evaluations(folder: str | Path) -> list[dict[str, Any]]:
     path = Path(folder) / "evaluations.jsonl"
     if not path.is_file():
         return []
-    rows = []
-    for line in path.read_text().splitlines():
-        try:
-            rows.append(json.loads(line))
-        except ValueError:
-            continue
+    rows = _json_lines(path)
     protocols = Counter((r.get("seed"), r.get("episodes")) for r in rows)
     if not protocols:
         return []
