@@ -220,25 +220,18 @@ def deadline(seconds: float | None) -> Iterator[None]:
         signal.signal(signal.SIGALRM, previous)
 
 
-class _AlarmHeldWhileCompiling(numba.core.event.Listener):
-    """Stops a :func:`deadline`'s alarm while numba compiles, then sets it for the time left.
-
-    A kernel's first compile is the checkout's cost, not the planner's (as
-    :class:`crowdbench.pool._CompileClock` has it for the pool). Nested compiles count once.
-    """
+class _AlarmHeldWhileCompiling(pool.OutermostCompile):
+    """Stops a :func:`deadline`'s alarm while numba compiles, then sets it for the time left."""
 
     def __init__(self) -> None:
-        self.depth = 0
-        self.left = 0.0  # s: what the alarm had left when the outermost compile began
+        super().__init__()
+        self.left = 0.0  # s: what the alarm had left when the compile began
 
-    def on_start(self, event: numba.core.event.Event) -> None:
-        self.depth += 1
-        if self.depth == 1:
-            self.left, _ = signal.setitimer(signal.ITIMER_REAL, 0)
+    def began(self) -> None:
+        self.left, _ = signal.setitimer(signal.ITIMER_REAL, 0)
 
-    def on_end(self, event: numba.core.event.Event) -> None:
-        self.depth -= 1
-        if self.depth == 0 and self.left > 0:
+    def ended(self) -> None:
+        if self.left > 0:
             signal.setitimer(signal.ITIMER_REAL, self.left)
 
 

@@ -79,31 +79,54 @@ def watch() -> Iterator[None]:
         raise CallTimeout(timeout_reason(limit))
 
 
-class _CompileClock(numba.core.event.Listener):
-    """Moves a watched call's start on by the time numba spends compiling during it.
+class OutermostCompile(numba.core.event.Listener):
+    """Calls :meth:`began` and :meth:`ended` around each outermost numba compile.
 
     A kernel's first call in a fresh checkout compiles it (seconds to a minute on a busy
     machine, ORCA's the longest) and writes numba's cache: that is the first call's cost, not
-    the planner's, so it does not count against the timeout. Nested compiles count once.
+    the planner's, so a planner timeout does not count it. Nested compiles count once.
     """
 
     def __init__(self) -> None:
         self.depth = 0
-        self.started = 0.0
-        self.began = 0.0  # the watched call's start, while a compile holds the clock
 
     def on_start(self, event: numba.core.event.Event) -> None:
+        """Called by numba when a compile starts (perhaps inside another)."""
         self.depth += 1
-        beats, slot = _BEAT["beats"], _BEAT["slot"]
-        if self.depth == 1 and beats[slot]:  # inside a watched call: the parent waits
-            self.started, self.began = time.monotonic(), beats[slot]
-            beats[slot] = math.inf
+        if self.depth == 1:
+            self.began()
 
     def on_end(self, event: numba.core.event.Event) -> None:
+        """Called by numba when a compile ends."""
         self.depth -= 1
-        if self.depth == 0 and self.began:
-            _BEAT["beats"][_BEAT["slot"]] = self.began + time.monotonic() - self.started
-            self.began = 0.0
+        if self.depth == 0:
+            self.ended()
+
+    def began(self) -> None:
+        """The outermost compile starts."""
+
+    def ended(self) -> None:
+        """The outermost compile is over."""
+
+
+class _CompileClock(OutermostCompile):
+    """Moves a watched call's start on by the time numba spends compiling during it."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.started = 0.0
+        self.call_began = 0.0  # the watched call's start, while a compile holds the clock
+
+    def began(self) -> None:
+        beats, slot = _BEAT["beats"], _BEAT["slot"]
+        if beats[slot]:  # inside a watched call: the parent waits
+            self.started, self.call_began = time.monotonic(), beats[slot]
+            beats[slot] = math.inf
+
+    def ended(self) -> None:
+        if self.call_began:
+            _BEAT["beats"][_BEAT["slot"]] = self.call_began + time.monotonic() - self.started
+            self.call_began = 0.0
 
 
 def timeout_reason(seconds: float) -> str:
