@@ -365,6 +365,17 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
         m_cdr, f = float(r[5]), float(r[6])
         assert (0.0 <= m_cdr <= 1.0 or m_cdr != m_cdr) and 0.0 <= f <= 1.0
 
+    # --state: the named finalist alone, on more episodes
+    monkeypatch.setattr(sys, "argv", [*argv[:-1], "3", "--state", "step_64.pt"])
+    runpy.run_path(str(script), run_name="__main__")
+    lines = capsys.readouterr().out.splitlines()
+    scored_states = [line.split()[:2] for line in lines if line.startswith("step_")]
+    assert scored_states == [["step_64.pt", "64"]]
+    monkeypatch.setattr(sys, "argv", [*argv, "--state", "step_99.pt"])
+    with pytest.raises(SystemExit):
+        runpy.run_path(str(script), run_name="__main__")
+    assert "no state step_99.pt" in capsys.readouterr().err
+
 
 _TRAINING = Path(__file__).resolve().parents[1] / "training"
 TRAINING_CONFIGS = sorted([*_TRAINING.glob("*.yaml"), *_TRAINING.glob("probes/*.yaml")])

@@ -11,7 +11,9 @@ Each line is also appended to ``RUN/evaluations.jsonl`` (state, steps, seed, epi
 ``M_cdr``, ``F``), which ``training/resume.py keep`` keeps with the run: a run that spans
 sessions keeps only the snapshots it may still export (``keep --snapshot``), so the scores of
 the others are what the choice is made on. ``--skip-scored`` skips the states already in it for
-the same seed and episode count.
+the same seed and episode count. ``--state NAME`` (repeatable) scores only the named states:
+the finalists of a 100-episode pass, played again on more episodes (``--episodes 500``) to
+choose among them with less noise.
 
 Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
 (the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
@@ -81,8 +83,25 @@ def main() -> None:
         help="only the states of at least this many env steps of the run (a warm start's "
         "not counted)",
     )
+    parser.add_argument(
+        "--state",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="score only this state (step_<steps>.pt or last.pt; repeatable)",
+    )
     args = parser.parse_args()
     run = Path(args.out)
+    chosen = states(run)
+    if args.state:
+        names = {p.name for p in chosen}
+        missing = [name for name in args.state if name not in names]
+        if missing:
+            parser.error(
+                f"no state {', '.join(missing)} in {run / 'checkpoints'} "
+                f"(there: {', '.join(sorted(names)) or 'none'})"
+            )
+        chosen = [p for p in chosen if p.name in args.state]
     done = scored(run, args.seed, args.episodes) if args.skip_scored else set()
     cfg = load_config(args.config)
     save_policy = learner_of(cfg.planner).save_policy
@@ -96,7 +115,7 @@ def main() -> None:
     print("(the policy's mean action, as a planner acts)")
     seen: dict[int, str] = {}  # steps -> state: last.pt is often the final snapshot again
     with tempfile.TemporaryDirectory() as tmp:
-        for state in states(run):
+        for state in chosen:
             runner, _ = load_state(cfg, state)
             if runner.env_steps < args.min_steps:
                 continue
