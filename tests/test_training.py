@@ -376,6 +376,20 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
         runpy.run_path(str(script), run_name="__main__")
     assert "no state step_99.pt" in capsys.readouterr().err
 
+    # --policy: an exported policy (the run's own tiny_low.pt here) on the same episodes,
+    # its steps read from the JSON beside it
+    policy = tmp_path / "run" / "tiny_low.pt"
+    monkeypatch.setattr(sys, "argv", [*argv, "--state", "last.pt", "--policy", str(policy)])
+    runpy.run_path(str(script), run_name="__main__")
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[:2] for line in lines if ".pt " in line] == [
+        ["last.pt", "64"],
+        ["tiny_low.pt", "64"],
+    ]
+    logged = [json.loads(line) for line in (tmp_path / "run" / "evaluations.jsonl").open()]
+    assert logged[-1]["state"] == "tiny_low.pt" and logged[-1]["episodes"] == 2
+    assert logged[-1]["F"] == logged[-2]["F"]  # the same policy as last.pt, the same episodes
+
 
 _TRAINING = Path(__file__).resolve().parents[1] / "training"
 TRAINING_CONFIGS = sorted([*_TRAINING.glob("*.yaml"), *_TRAINING.glob("probes/*.yaml")])

@@ -13,7 +13,9 @@ sessions keeps only the snapshots it may still export (``keep --snapshot``), so 
 the others are what the choice is made on. ``--skip-scored`` skips the states already in it for
 the same seed and episode count. ``--state NAME`` (repeatable) scores only the named states:
 the finalists of a 100-episode pass, played again on more episodes (``--episodes 500``) to
-choose among them with less noise.
+choose among them with less noise. ``--policy FILE`` (repeatable) scores an exported policy
+the same way, the shipped one for instance, so that a new snapshot is compared with it on the
+same episodes; its line is named by the file, its steps read from the JSON beside it.
 
 Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
 (the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
@@ -90,8 +92,19 @@ def main() -> None:
         metavar="NAME",
         help="score only this state (step_<steps>.pt or last.pt; repeatable)",
     )
+    parser.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="also score this exported policy (.pt, e.g. the shipped one; repeatable)",
+    )
     args = parser.parse_args()
     run = Path(args.out)
+    policies = [Path(f) for f in args.policy]
+    for policy_file in policies:
+        if not policy_file.is_file():
+            parser.error(f"--policy {policy_file}: no such file")
     chosen = states(run)
     if args.state:
         names = {p.name for p in chosen}
@@ -113,6 +126,44 @@ def main() -> None:
         f"{'M_cdr':>6} {'F':>6}"
     )
     print("(the policy's mean action, as a planner acts)")
+
+    def play(label: str, steps: int | None, policy_file: Path, folder: Path) -> None:
+        """Play one policy file on the held-out episodes; print and append its line."""
+        name = f"{planner_class.__module__}:{planner_class.__name__}:checkpoint={policy_file}"
+        results = run_suite(
+            suite,
+            [name],
+            folder,
+            seeds=1,
+            episodes=args.episodes,
+            first_seed=args.seed,
+            workers=args.workers,
+            progress=False,
+        )
+        rows = read_results(results)
+        records = [EpisodeRecord.from_dict({k: r[k] for k in RECORD_KEYS}) for r in rows]
+        metrics = compute_metrics(records)
+        scores = score(metrics, tau_S=suite.scoring.tau_S)
+        print(
+            f"{label:<22} {steps if steps is not None else '?':>10} {metrics['M_sr']:>8.1%} "
+            f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f} "
+            f"{scores['F']:>6.3f}",
+            flush=True,
+        )
+        row = {
+            "state": label,
+            "steps": steps,
+            "seed": args.seed,
+            "episodes": args.episodes,
+            "success": metrics["M_sr"],
+            "collision": metrics["M_cr"],
+            "timeout": metrics["M_tr"],
+            "M_cdr": metrics["M_cdr"],
+            "F": scores["F"],
+        }
+        with open(run / EVALUATIONS, "a") as f:
+            f.write(json.dumps(row) + "\n")
+
     seen: dict[int, str] = {}  # steps -> state: last.pt is often the final snapshot again
     with tempfile.TemporaryDirectory() as tmp:
         for state in chosen:
@@ -130,40 +181,18 @@ def main() -> None:
             policy = runner.alg.get_policy().to_policy()  # type: ignore[operator]
             meta = {"training_scenario": suite.name, "steps": runner.env_steps}
             path = save_policy(policy, Path(tmp) / f"{state.stem}.pt", meta)
-            name = f"{planner_class.__module__}:{planner_class.__name__}:checkpoint={path}"
-            results = run_suite(
-                suite,
-                [name],
-                Path(tmp) / state.stem,
-                seeds=1,
-                episodes=args.episodes,
-                first_seed=args.seed,
-                workers=args.workers,
-                progress=False,
-            )
-            rows = read_results(results)
-            records = [EpisodeRecord.from_dict({k: r[k] for k in RECORD_KEYS}) for r in rows]
-            metrics = compute_metrics(records)
-            scores = score(metrics, tau_S=suite.scoring.tau_S)
-            print(
-                f"{state.name:<22} {runner.env_steps:>10} {metrics['M_sr']:>8.1%} "
-                f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f} "
-                f"{scores['F']:>6.3f}",
-                flush=True,
-            )
-            row = {
-                "state": state.name,
-                "steps": runner.env_steps,
-                "seed": args.seed,
-                "episodes": args.episodes,
-                "success": metrics["M_sr"],
-                "collision": metrics["M_cr"],
-                "timeout": metrics["M_tr"],
-                "M_cdr": metrics["M_cdr"],
-                "F": scores["F"],
-            }
-            with open(run / EVALUATIONS, "a") as f:
-                f.write(json.dumps(row) + "\n")
+            play(state.name, runner.env_steps, path, Path(tmp) / state.stem)
+        for i, policy_file in enumerate(policies):
+            play(policy_file.name, exported_steps(policy_file), policy_file, Path(tmp) / f"p{i}")
+
+
+def exported_steps(policy_file: Path) -> int | None:
+    """The env steps an exported policy was trained for, from the JSON beside it."""
+    record = policy_file.with_suffix(".json")
+    if not record.is_file():
+        return None
+    steps = json.loads(record.read_text()).get("steps")
+    return int(steps) if steps is not None else None
 
 
 if __name__ == "__main__":
