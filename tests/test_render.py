@@ -298,7 +298,7 @@ def _scored(state: str, steps: int, success: float, seed: int = 500, episodes: i
 
 
 def test_held_out_scores_keep_the_main_protocol_and_one_line_per_state(tmp_path):
-    from crowdbench.training.curves import read_evaluations
+    from crowdbench.training.curves import evaluation_protocols, read_evaluations
 
     assert read_evaluations(tmp_path) == []  # a run never scored
     lines = [
@@ -315,6 +315,10 @@ def test_held_out_scores_keep_the_main_protocol_and_one_line_per_state(tmp_path)
     assert [(r["steps"], r["success"], r["episodes"]) for r in kept] == [
         (1000, 0.2, 100), (2000, 0.5, 100), (3000, 0.7, 100),
     ]  # fmt: skip
+    protocols = evaluation_protocols(tmp_path)  # every protocol, most lines first
+    assert [[(r["steps"], r["episodes"]) for r in p] for p in protocols] == [
+        [(1000, 100), (2000, 100), (3000, 100)], [(1000, 500)],
+    ]  # fmt: skip
 
 
 def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
@@ -330,6 +334,13 @@ def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
     assert a.shape == b.shape and np.abs(a - b).sum() > 0
     red = np.array([214, 39, 40])  # C3: the held-out points
     assert (np.abs(a - red).max(axis=2) <= COLOR_TOLERANCE).sum() > 20
+    green = np.array([44, 160, 44])  # C2: a second protocol's, drawn only when there is one
+    assert (np.abs(a - green).max(axis=2) <= COLOR_TOLERANCE).sum() == 0
+    with (run / "evaluations.jsonl").open("a") as f:  # the finalist, on 500 episodes
+        f.write(json.dumps(_scored("step_9600.pt", 9600, 0.4, episodes=500)) + "\n")
+    assert cli_plot_training.run(_cli("plot-training", str(run), "--out", str(whole))) == 0
+    c = np.asarray(Image.open(whole).convert("RGB"), dtype=int)
+    assert (np.abs(c - green).max(axis=2) <= COLOR_TOLERANCE).sum() > 10
     with pytest.raises(ConfigError, match="--until 0: env steps must be positive"):
         cli_plot_training.run(_cli("plot-training", str(run), "--out", str(cut), "--until", "0"))
 

@@ -64,16 +64,32 @@ def read_evaluations(folder: str | Path) -> list[dict[str, Any]]:
     (seed and episodes) is kept, one line per steps (a ``last.pt`` scored at a snapshot's steps
     is the same state); none when the file is missing.
     """
+    protocols = evaluation_protocols(folder)
+    return protocols[0] if protocols else []
+
+
+def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
+    """Every protocol's held-out scores (:func:`read_evaluations`), most lines first.
+
+    A protocol is a seed and an episode count: the 100-episode pass over every snapshot, and
+    the finalists played again on 500 episodes, say. Each is one line per steps, in step order;
+    lines without steps (an exported policy with no JSON) are left out.
+    """
     path = Path(folder) / "evaluations.jsonl"
     if not path.is_file():
         return []
-    rows = _json_lines(path)
+    rows = [r for r in _json_lines(path) if r.get("steps") is not None]
     protocols = Counter((r.get("seed"), r.get("episodes")) for r in rows)
-    if not protocols:
-        return []
-    protocol = protocols.most_common(1)[0][0]
-    by_steps = {r["steps"]: r for r in rows if (r.get("seed"), r.get("episodes")) == protocol}
-    return [by_steps[k] for k in sorted(by_steps)]
+    out = []
+    for protocol, _ in protocols.most_common():
+        by_steps = {r["steps"]: r for r in rows if (r.get("seed"), r.get("episodes")) == protocol}
+        out.append([by_steps[k] for k in sorted(by_steps)])
+    return out
+
+
+# how each protocol's held-out points are drawn, most lines first: colour, marker, size (a
+# finalist scored by both shows a dot on a square)
+HELD_OUT_STYLES = (("C3", "o", 4), ("C2", "s", 7), ("C4", "^", 8))
 
 
 def plot_training(
@@ -94,15 +110,16 @@ def plot_training(
 
     Each curve is the mean over the last ~:data:`SMOOTH_EPISODES` finished training episodes
     (stochastic policy), against the environment steps collected so far. Where the run folder
-    has held-out scores (:func:`read_evaluations`), the success and collision panels show them
-    as points: the deterministic policy of each scored state.
+    has held-out scores (:func:`evaluation_protocols`), the success and collision panels show
+    them as points, one marker a protocol: the deterministic policy of each scored state.
     """
     rows = read_progress(logdir)
     folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
-    held_out = read_evaluations(folder)
+    protocols = evaluation_protocols(folder)[: len(HELD_OUT_STYLES)]
     if until is not None:
         rows = [r for r in rows if r["env_steps"] <= until]
-        held_out = [r for r in held_out if r["steps"] <= until]
+        protocols = [[r for r in p if r["steps"] <= until] for p in protocols]
+    protocols = [p for p in protocols if p]
     out_png = Path(out_png)
     steps = np.array([r["env_steps"] for r in rows], dtype=float)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
@@ -114,14 +131,19 @@ def plot_training(
     for ax, (key, title, held_key) in zip(axes, panels, strict=True):
         if rows:
             ax.plot(steps, smoothed(rows, key), lw=1.5, label="training episodes")
-        if held_key and held_out:
+        for i, (held_out, (colour, marker, size)) in enumerate(
+            zip(protocols, HELD_OUT_STYLES, strict=False)
+        ):
+            if not held_key:
+                break
             first = held_out[0]
             ax.plot(
                 [r["steps"] for r in held_out],
                 [r[held_key] for r in held_out],
-                "o",
-                color="C3",
-                ms=4,
+                marker,
+                color=colour,
+                ms=size,
+                zorder=3 - 0.1 * i,  # the larger later markers behind the main protocol's
                 label=f"held out (deterministic, {first['episodes']} ep. of seed {first['seed']})",
             )
         ax.set_title(title)
@@ -131,7 +153,7 @@ def plot_training(
             ax.set_ylim(-0.02, 1.02)
         if mark_steps is not None:
             ax.axvline(mark_steps, color="0.3", ls="--", lw=1, label=f"exported ({mark_steps:.3g})")
-        if mark_steps is not None or (held_key and held_out):
+        if mark_steps is not None or (held_key and protocols):
             ax.legend(loc="best", fontsize=8)
     name = folder.name
     if (folder / "config.yaml").exists():  # a run folder: its config names the run
