@@ -488,6 +488,28 @@ def test_a_later_learning_rate_change_resumes_and_takes_effect(tmp_path):
     assert learning_rate_at(later, 63) == 1e-3 and learning_rate_at(later, 64) == 1e-4
 
 
+def test_an_adaptive_schedule_keeps_the_rate_it_reaches(tmp_path):
+    """rsl-rl's KL schedule moves the rate in each update; training neither sets it back to
+    the config's between iterations nor when the run resumes."""
+    from crowdbench.training.train import train
+
+    # a KL target no update can meet: every mini-batch divides the rate by 1.5, down to 1e-5
+    ppo = {"num_steps_per_env": 8, "learning_rate": 1e-3, "schedule": "adaptive"}
+    ppo["desired_kl"] = 1e-12
+    run = tmp_path / "run"
+
+    def saved_rate() -> float:
+        state = torch.load(run / "checkpoints" / "last.pt", weights_only=True)
+        (group,) = state["optimizer_state_dict"]["param_groups"]
+        return float(group["lr"])
+
+    train(_tiny_config(tmp_path, ppo=ppo), run)
+    first = saved_rate()
+    assert first < 1e-3 / 1.5
+    train(_tiny_config(tmp_path, ppo=ppo, total_steps=128), run)  # resumed: lower still
+    assert saved_rate() < first or saved_rate() == pytest.approx(1e-5)
+
+
 def test_learning_rate_steps_are_checked(tmp_path):
     from crowdbench.training.train import load_config
 

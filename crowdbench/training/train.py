@@ -229,12 +229,19 @@ def train(
     stop_signal: list[int] = []
 
     ppo, offset = to_dict(cfg.ppo), init_steps(out)
-    set_learning_rate(runner, learning_rate_at(ppo, runner.env_steps + offset))
+    fixed = cfg.ppo.schedule == "fixed"
+    if fixed:
+        set_learning_rate(runner, learning_rate_at(ppo, runner.env_steps + offset))
+    elif resume and ckpt.exists():  # rsl-rl's KL schedule goes on from the rate it had reached
+        set_learning_rate(runner, float(runner.alg.optimizer.param_groups[0]["lr"]))
+    else:  # and starts (a warm start too) from the config's
+        set_learning_rate(runner, cfg.ppo.learning_rate)
 
     def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
         nonlocal last_save, snapshots_done
         log.write(r, env, stats)
-        set_learning_rate(r, learning_rate_at(ppo, r.env_steps + offset))  # the next one's
+        if fixed:  # the next one's; an adaptive schedule sets its own in each update
+            set_learning_rate(r, learning_rate_at(ppo, r.env_steps + offset))
         if time.monotonic() - last_save >= cfg.checkpoint_minutes * 60:
             r.save(ckpt)
             last_save = time.monotonic()
