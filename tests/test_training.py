@@ -506,6 +506,8 @@ def test_an_adaptive_schedule_keeps_the_rate_it_reaches(tmp_path):
     train(_tiny_config(tmp_path, ppo=ppo), run)
     first = saved_rate()
     assert first < 1e-3 / 1.5
+    logged = [json.loads(line)["learning_rate"] for line in (run / "progress.jsonl").open()]
+    assert logged[-1] == first and logged[0] < 1e-3  # each iteration's, as the update left it
     train(_tiny_config(tmp_path, ppo=ppo, total_steps=128), run)  # resumed: lower still
     assert saved_rate() < first or saved_rate() == pytest.approx(1e-5)
 

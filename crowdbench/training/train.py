@@ -16,7 +16,8 @@ A run folder ``OUT`` holds:
   that is set;
 * ``progress.jsonl``: one JSON line per PPO iteration (steps, wall time, mean return,
   success / collision / timeout rates of the episodes finished in the iteration, reward terms,
-  losses), read by :func:`crowdbench.training.curves.plot_training`;
+  losses, action std (m/s) and the learning rate the update ended at), read by
+  :func:`crowdbench.training.curves.plot_training`;
 * ``tb/``: rsl-rl's TensorBoard logs;
 * at the end, ``NAME.pt`` (the policy as a state dict, loadable with
   ``torch.load(weights_only=True)``), ``NAME.json`` (steps, wall time, machine, config, final
@@ -136,6 +137,7 @@ class ProgressLog:
         row.update({f"reward/{k}": v for k, v in env.pop_reward_terms().items()})
         row.update({f"loss/{k}": float(v) for k, v in stats["loss"].items()})
         row["action_std"] = stats["action_std"]
+        row["learning_rate"] = float(runner.alg.optimizer.param_groups[0]["lr"])
         row["fps"] = round(
             env.num_envs
             * runner.cfg["num_steps_per_env"]
