@@ -365,10 +365,11 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
         m_cdr, f = float(r[5]), float(r[6])
         assert (0.0 <= m_cdr <= 1.0 or m_cdr != m_cdr) and 0.0 <= f <= 1.0
 
-    # --state: the named finalist alone, on more episodes
-    monkeypatch.setattr(sys, "argv", [*argv[:-1], "3", "--state", "step_64.pt"])
+    # --state: the named finalist alone, on more episodes, with its path statistics
+    monkeypatch.setattr(sys, "argv", [*argv[:-1], "3", "--state", "step_64.pt", "--paths"])
     runpy.run_path(str(script), run_name="__main__")
     lines = capsys.readouterr().out.splitlines()
+    assert sum("steps/episode" in line and "m/s" in line for line in lines) == 1
     scored_states = [line.split()[:2] for line in lines if line.startswith("step_")]
     assert scored_states == [["step_64.pt", "64"]]
     monkeypatch.setattr(sys, "argv", [*argv, "--state", "step_99.pt"])
@@ -389,6 +390,31 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
     logged = [json.loads(line) for line in (tmp_path / "run" / "evaluations.jsonl").open()]
     assert logged[-1]["state"] == "tiny_low.pt" and logged[-1]["episodes"] == 2
     assert logged[-1]["F"] == logged[-2]["F"]  # the same policy as last.pt, the same episodes
+
+
+def test_path_statistics_tell_a_straight_path_from_a_kinked_or_creeping_one():
+    import runpy
+
+    script = Path(__file__).resolve().parents[1] / "training" / "evaluate_snapshots.py"
+    path_statistics = runpy.run_path(str(script))["path_statistics"]
+    straight = {"positions": [[0.0, 0.25 * i] for i in range(9)]}  # 8 steps at 1 m/s
+    kinked = {"positions": [[0.1 * (i >= 4), 0.25 * i] for i in range(9)]}  # one 0.1 m jog
+    creeping = {"positions": [[0.0, 0.05 * i] for i in range(9)]}  # 0.2 m/s
+    assert path_statistics([straight], dt=0.25) == {
+        "steps": 8.0, "speed": pytest.approx(1.0), "slow": 0.0, "penalised": 0.0,
+        "curvature_return": 0.0,
+    }  # fmt: skip
+    got = path_statistics([straight, kinked, creeping], dt=0.25)
+    # the jog bends two triples by k = 2 |cross| / (d01 d12 d02) each: of the kinked path's
+    # six four-point windows, the two where k jumps (0 -> k, k -> 0) pass tau_c
+    k = 0.05 / (0.25 * math.hypot(0.1, 0.25) * math.hypot(0.1, 0.5))
+    p = 1 - math.exp(-k)
+    assert p > 0.5
+    assert got["slow"] == pytest.approx(1 / 3) and got["penalised"] == pytest.approx(1 / 9)
+    assert got["curvature_return"] == pytest.approx(-0.2 * 2 * p / 3)
+    assert got["speed"] == pytest.approx((1 + (7 + math.hypot(0.4, 1)) / 8 + 0.2) / 3)
+    short = {"positions": [[0.0, 0.0], [0.0, 0.25], [0.0, 0.5]]}  # a collision at step 2
+    assert path_statistics([short], dt=0.25)["penalised"] == 0.0
 
 
 _TRAINING = Path(__file__).resolve().parents[1] / "training"

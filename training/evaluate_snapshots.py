@@ -16,6 +16,8 @@ the finalists of a 100-episode pass, played again on more episodes (``--episodes
 choose among them with less noise. ``--policy FILE`` (repeatable) scores an exported policy
 the same way, the shipped one for instance, so that a new snapshot is compared with it on the
 same episodes; its line is named by the file, its steps read from the JSON beside it.
+``--paths`` adds a line of path statistics per state (:func:`path_statistics`): how fast and
+how straight the robot goes, which tells a policy that stops or wanders from one that rushes.
 
 Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
 (the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
@@ -30,15 +32,48 @@ import re
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from crowdbench.leaderboard import RECORD_KEYS
 from crowdbench.metrics import EpisodeRecord, compute_metrics
 from crowdbench.registry import resolve
+from crowdbench.reward import curvature_change
 from crowdbench.runner import read_results, run_suite
 from crowdbench.scoring import score
 from crowdbench.training.learner import learner_of
 from crowdbench.training.train import load_config, load_state, training_scenario
 
 EVALUATIONS = "evaluations.jsonl"
+SLOW = 0.3  # m/s: a step slower than this counts as slow in the path statistics
+# the curvature term as the _Traj reward charges it (docs/definitions.md §5), whatever the
+# run's own reward: tau_c on p = 1 - exp(-|dk|), and w_smooth * lam_c
+TAU_C, W_SMOOTH_LAM_C = 0.5, 0.2
+
+
+def path_statistics(rows: list[dict], dt: float) -> dict[str, float]:
+    """How the robot moved in these episodes (results rows with ``positions``), episode means.
+
+    ``steps``: steps an episode; ``speed``: mean speed (m/s); ``slow``: share of steps below
+    :data:`SLOW`; ``penalised``: share of four-point windows whose ``p = 1 - exp(-|dk|)``
+    passes ``tau_c`` = 0.5; ``curvature_return``: what the _Traj reward's curvature term
+    (``w_smooth`` 0.2, ``lam_c`` 1) charges an episode.
+    """
+    stats: dict[str, list[float]] = {
+        k: [] for k in ("steps", "speed", "slow", "penalised", "curvature_return")
+    }
+    for row in rows:
+        positions = np.asarray(row["positions"], dtype=float)
+        speeds = np.linalg.norm(np.diff(positions, axis=0), axis=1) / dt
+        stats["steps"].append(len(speeds))
+        stats["speed"].append(float(speeds.mean()) if len(speeds) else 0.0)
+        stats["slow"].append(float((speeds < SLOW).mean()) if len(speeds) else 0.0)
+        p = np.zeros(0)  # an episode of under three steps has no four-point window
+        if len(positions) >= 4:
+            windows = np.lib.stride_tricks.sliding_window_view(positions, (4, 2))[:, 0]
+            p = 1.0 - np.exp(-curvature_change(windows))
+        stats["penalised"].append(float((p > TAU_C).mean()) if len(p) else 0.0)
+        stats["curvature_return"].append(-W_SMOOTH_LAM_C * float(p[p > TAU_C].sum()))
+    return {k: float(np.mean(v)) if v else float("nan") for k, v in stats.items()}
 
 
 def scored(run: Path, seed: int, episodes: int) -> set[tuple[str, int]]:
@@ -91,6 +126,11 @@ def main() -> None:
         default=[],
         metavar="NAME",
         help="score only this state (step_<steps>.pt or last.pt; repeatable)",
+    )
+    parser.add_argument(
+        "--paths",
+        action="store_true",
+        help="also print each state's path statistics (speed, slow steps, curvature term)",
     )
     parser.add_argument(
         "--policy",
@@ -150,6 +190,14 @@ def main() -> None:
             f"{scores['F']:>6.3f}",
             flush=True,
         )
+        if args.paths:
+            paths = path_statistics(rows, suite.world.dt)
+            print(
+                f"{'':<22} {paths['steps']:.1f} steps/episode, {paths['speed']:.2f} m/s, "
+                f"{paths['slow']:.1%} of steps below {SLOW} m/s, {paths['penalised']:.1%} of "
+                f"windows penalised, curvature term {paths['curvature_return']:.2f}/episode",
+                flush=True,
+            )
         row = {
             "state": label,
             "steps": steps,
