@@ -1,6 +1,6 @@
-name: intention_gru_low
-planner: intention_gru
-scenario: low_density
+name: probe_traj_high_kl_adaptive
+planner: intention_gru_traj
+scenario: high_density
 model:
   name: cpu_std05
   edge_hidden: 32
@@ -24,18 +24,20 @@ reward:
   discomfort_offset: -0.625
   discomfort_slope: 2.5
   progress: 2.0
+  w_smooth: 0.2
+  curvature_scale: 1.0
 seed: 0
 env_seed: 1000
 num_envs: 16
-total_steps: 10000000
+total_steps: 8000000
 share_trunk: true
 checkpoint_minutes: 5.0
-snapshot_steps: 1000000
+snapshot_steps: 500000
 print_every: 50
 torch_threads: 1
 update_threads: 1
 ppo:
-  learning_rate: 0.0003
+  learning_rate: 4.0e-05
   optimizer: rmsprop
   rmsprop_alpha: 0.99
   optimizer_eps: 1.0e-05
@@ -49,8 +51,7 @@ ppo:
   value_loss_coef: 0.5
   entropy_coef: 0.0
   use_clipped_value_loss: true
-  schedule: fixed
+  schedule: adaptive
   desired_kl: 0.01
-  learning_rate_steps:
-    7000000: 4.0e-05
-init_from: null
+  learning_rate_steps: {}
+init_from: runs/train/intention_gru_traj_high/checkpoints/step_7000320.pt
