@@ -10,7 +10,11 @@ each path a rollout can take and hashes what it produces:
   actions, hashing every observation array, reward, termination and truncation;
 * ``vec_env/<suite>``: the training ``CrowdVecEnv`` (16 worlds), seeded random actions, hashing
   the observation tensors, rewards, dones and time-outs of every step (episode restarts included);
-* ``learned/high_density``: the shipped ``intention_gru`` planner's records.
+* ``learned/high_density``: the shipped ``intention_gru`` planner's records. Its hash depends
+  on the CPU too, not only on the code: torch's float kernels differ between processors (at
+  6f18df2 it matched the committed baseline on one session's machine and did not on the next
+  one's, an AMD EPYC, where the other ten did), so compare it before and after a change on
+  one machine, as ``--save`` then ``--check`` do.
 
 Run ``python bench/rollout_hash.py --save before.json`` before a change and
 ``python bench/rollout_hash.py --check before.json`` after it: the second exits 1 and names
