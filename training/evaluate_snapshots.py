@@ -40,14 +40,16 @@ from crowdbench.registry import resolve
 from crowdbench.reward import curvature_change
 from crowdbench.runner import read_results, run_suite
 from crowdbench.scoring import score
+from crowdbench.specs import RewardSpec
 from crowdbench.training.learner import learner_of
 from crowdbench.training.train import load_config, load_state, training_scenario
 
 EVALUATIONS = "evaluations.jsonl"
 SLOW = 0.3  # m/s: a step slower than this counts as slow in the path statistics
 # the curvature term as the _Traj reward charges it (docs/definitions.md §5), whatever the
-# run's own reward: tau_c on p = 1 - exp(-|dk|), and w_smooth * lam_c
-TAU_C, W_SMOOTH_LAM_C = 0.5, 0.2
+# run's own reward: tau_c on p = 1 - exp(-|dk|) (the reward's default), and w_smooth * lam_c
+# (the published w_smooth 0.2 at lam_c 1, as the _Traj runs train)
+TAU_C, W_SMOOTH_LAM_C = RewardSpec().curvature_threshold, 0.2
 
 
 def path_statistics(rows: list[dict], dt: float) -> dict[str, float]:
