@@ -94,6 +94,8 @@ class Row:
         text = f"{self.training} ({run.get('model', '?')}, {run.get('steps', 0) / 1e6:.2f}M steps"
         if run.get("init_steps"):
             text += f" + {run['init_steps'] / 1e6:.2f}M warm start"
+            if run.get("init_scenario"):  # a curriculum: the warm start trained on another suite
+                text += f" on {run['init_scenario']}"
         if run.get("earlier_crowd"):
             # the suite's definition changed since the policy was trained (another hash)
             text += "; trained on the earlier crowd"

@@ -309,3 +309,17 @@ def test_provenance_is_the_declared_hook():
     suite, run = policy.provenance()
     assert suite == "low_density" and run is policy.training_run
     assert run["model"].startswith("cpu") and run["steps"] > 0
+
+
+@pytest.mark.parametrize("init_suite", ["high_density", "low_density"])
+def test_a_warm_start_from_another_suite_is_in_the_provenance(tmp_path, init_suite):
+    """A curriculum (warm start on another suite) names that suite; one on the same does not."""
+    torch.manual_seed(3)
+    policy = IntentionGRUPolicy(load_model_config(TINY)).eval()
+    meta = {"training_scenario": "low_density", "init_steps": 7, "init_scenario": init_suite}
+    planner = IntentionGRU(checkpoint=str(save_policy(policy, tmp_path / "p.pt", meta)))
+    assert planner.training_run["init_steps"] == 7
+    if init_suite == "low_density":
+        assert "init_scenario" not in planner.training_run
+    else:
+        assert planner.training_run["init_scenario"] == "high_density"

@@ -94,26 +94,41 @@ def test_rows_are_grouped_by_training_scenario_and_keep_their_rank(tmp_path):
     runs = {
         "low": {"model": "cpu", "steps": 10_000_000, "init_steps": 0},
         "high": {"model": "cpu", "steps": 10_000_000, "init_steps": 1_595_040},
+        "low_after_high": {
+            "model": "cpu",
+            "steps": 1_000_000,
+            "init_steps": 11_022_720,
+            "init_scenario": "high_density",
+        },
     }
     for k in range(10):
         recs.append(_rec("orca", 0, k, "collision" if k < 5 else "success"))
         for density, failures in (("low", 1), ("high", 0)):
             r = _rec(f"gru(density={density})", 0, k, "collision" if k < failures else "success")
             recs.append({**r, "training": f"{density}_density", "training_run": runs[density]})
+        r = _rec("gru(density=low, curriculum)", 0, k, "collision" if k < 2 else "success")
+        recs.append({**r, "training": "low_density", "training_run": runs["low_after_high"]})
     board = lb.build_boards(recs, _manifest(tmp_path))[0]
-    assert [r.planner for r in board.rows] == ["orca", "gru(density=low)", "gru(density=high)"]
-    assert [r.rank for r in board.rows] == [
-        3,
-        2,
-        1,
-    ]  # rank stays the rank by F (docs/definitions.md §4)
+    assert [r.planner for r in board.rows] == [
+        "orca",
+        "gru(density=low)",
+        "gru(density=low, curriculum)",
+        "gru(density=high)",
+    ]
+    assert [r.rank for r in board.rows] == [4, 2, 3, 1]  # by F (docs/definitions.md §4)
     md = lb.to_markdown([board])
     assert "| gru(density=high) | high_density (cpu, 10.00M steps + 1.60M warm start) |" in md
     assert "| gru(density=low) | low_density (cpu, 10.00M steps) |" in md
+    # a curriculum: the warm start's suite is named
+    assert (
+        "| gru(density=low, curriculum) | low_density (cpu, 1.00M steps + 11.02M warm start on "
+        "high_density) |"
+    ) in md
     table = list(csv.DictReader(io.StringIO(lb.to_csv([board]))))
     assert [(t["rank"], t["training_model"], t["training_steps"]) for t in table] == [
-        ("3", "", ""),
+        ("4", "", ""),
         ("2", "cpu", "10000000"),
+        ("3", "cpu", "1000000"),
         ("1", "cpu", "10000000"),
     ]
 

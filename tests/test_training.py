@@ -314,6 +314,7 @@ def test_a_run_can_start_from_another_runs_weights(tmp_path):
     path = train(config, second)
     info = json.loads(path.with_suffix(".json").read_text())
     assert info["init_from"] == str(first / CHECKPOINT) and info["init_steps"] == 64
+    assert info["init_scenario"] == "low_density"  # the suite of the run it started from
     assert info["steps"] == 32  # its own steps only; the warm start's are recorded apart
     rows = [json.loads(line) for line in (second / "progress.jsonl").read_text().splitlines()]
     assert rows[0]["iteration"] == 0

@@ -361,8 +361,25 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
     runner.alg.actor.reset()
     runner.alg.critic.reset()
     origin = {"init_from": str(source), "init_steps": int(state.get("env_steps", 0))}
+    suite = origin_scenario(source)
+    if suite is not None:
+        origin["init_scenario"] = suite
     (out / "init_from.json").write_text(json.dumps(origin) + "\n")
     print(f"initialised from {source} ({origin['init_steps']} steps)")
+
+
+def origin_scenario(source: Path) -> str | None:
+    """The suite the run that wrote training state ``source`` trained on, or ``None``.
+
+    Read from that run's ``config.yaml``, beside ``checkpoints/`` (``RUN/checkpoints/STATE``);
+    ``None`` where the state does not lie in a run folder. A warm start from another suite (a
+    curriculum) records it, so that the policy's provenance says where its first steps went.
+    """
+    config = source.parent.parent / "config.yaml"
+    if not config.is_file():
+        return None
+    suite = (yaml.safe_load(config.read_text()) or {}).get("scenario")
+    return str(suite) if suite is not None else None
 
 
 def export_run(
@@ -391,8 +408,12 @@ def export_run(
         "iterations": runner.iterations_done,
         "wall_time": round(runner.wall_time, 1),
     }
-    if (out / "init_from.json").exists():  # a warm start: say from what
+    if (out / "init_from.json").exists():  # a warm start: say from what, and on which suite
         meta.update(json.loads((out / "init_from.json").read_text()))
+        if "init_scenario" not in meta:  # a run started before warm starts recorded it
+            suite = origin_scenario(Path(str(meta["init_from"])))
+            if suite is not None:
+                meta["init_scenario"] = suite
     if (out / AMENDED).exists():  # rate changes added mid-run: when
         meta["amended"] = [json.loads(line) for line in (out / AMENDED).read_text().splitlines()]
     if exported_from is not None:

@@ -78,6 +78,9 @@ class IntentionGRU(Planner):
             "steps": int(self.meta.get("steps", 0)),
             "init_steps": int(self.meta.get("init_steps", 0)),
         }
+        init_suite = self.meta.get("init_scenario")
+        if init_suite and init_suite != self.training_scenario:  # a curriculum: say from where
+            self.training_run["init_scenario"] = str(init_suite)
         if not self.trained_on_current_suite():
             # the suite's definition changed since (its hash differs): say so on the leaderboard
             self.training_run["earlier_crowd"] = True
