@@ -304,7 +304,7 @@ def test_ppo_shares_the_trunk_and_uses_spec_optimizer(tmp_path):
 
 
 def test_a_run_can_start_from_another_runs_weights(tmp_path):
-    from crowdbench.training.train import CHECKPOINT, train
+    from crowdbench.training.train import CHECKPOINT, init_steps, train, warm_start_origin
 
     first = tmp_path / "first"
     train(_tiny_config(tmp_path), first)
@@ -315,6 +315,18 @@ def test_a_run_can_start_from_another_runs_weights(tmp_path):
     info = json.loads(path.with_suffix(".json").read_text())
     assert info["init_from"] == str(first / CHECKPOINT) and info["init_steps"] == 64
     assert info["init_scenario"] == "low_density"  # the suite of the run it started from
+    # a chain: a third run from the second's state counts both runs' steps
+    third = tmp_path / "third"
+    train(_tiny_config(tmp_path, total_steps=32, init_from=str(second / CHECKPOINT)), third)
+    assert json.loads((third / "init_from.json").read_text())["init_steps"] == 32 + 64
+    # a record from before warm starts named the suite is completed for the export alone
+    (third / "init_from.json").write_text(
+        json.dumps({"init_from": str(second / CHECKPOINT), "init_steps": 32})
+    )
+    assert init_steps(third) == 32  # the schedule counts as it did
+    origin = warm_start_origin(third)
+    assert origin is not None and origin["init_steps"] == 96
+    assert origin["init_scenario"] == "low_density"
     assert info["steps"] == 32  # its own steps only; the warm start's are recorded apart
     rows = [json.loads(line) for line in (second / "progress.jsonl").read_text().splitlines()]
     assert rows[0]["iteration"] == 0

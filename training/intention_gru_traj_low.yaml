@@ -1,5 +1,9 @@
 # IntentionGRU_Traj trained on the low-density suite: the base reward (CrowdNav++'s scale,
 # docs/definitions.md §5) plus the curvature term, w_smooth 0.2 (published) and lam_c 1.
+# The shipped intention_gru_traj_low.pt no longer comes from this run: it is the curriculum of
+# training/probes/traj_curriculum_low.yaml (its high-density state, then 5e5 steps on low_density),
+# which beats this run's best on held-out episodes (planners/checkpoints/README.md,
+# "Curriculum"); this run's figures stay there.
 # Launch: crowdbench train training/intention_gru_traj_low.yaml --out runs/train/intention_gru_traj_low
 # once intention_gru_low has passed 5e6 steps (resumable as the base runs are, see
 # training/resume.py). Then copy its NAME.pt, NAME.json and curves.png into planners/checkpoints/.

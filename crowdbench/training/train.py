@@ -268,9 +268,51 @@ def train(
 
 
 def init_steps(out: Path) -> int:
-    """Env steps the run's policy had trained before the run began (its warm start's)."""
+    """Env steps the run's policy had trained before the run began (its warm start's).
+
+    As ``init_from.json`` recorded them when the run began: what its learning-rate schedule
+    counts from, on any machine (:func:`warm_start_origin` completes an older record).
+    """
     origin = out / "init_from.json"
     return int(json.loads(origin.read_text())["init_steps"]) if origin.is_file() else 0
+
+
+def warm_start_origin(out: Path) -> dict[str, Any] | None:
+    """The warm start of the run in ``out`` (``init_from.json``), or ``None`` if it had none.
+
+    ``init_from``: the training state it started from; ``init_steps``: the env steps that
+    policy had trained, its own warm start's included (a chain of warm starts adds up);
+    ``init_scenario``: the suite the source run trained on, where its folder says. A record
+    written before warm starts recorded the suite counted the source state's own steps alone:
+    it is completed here from the source run's folder, for the exported provenance (the run's
+    schedule keeps counting as it did, :func:`init_steps`).
+    """
+    path = out / "init_from.json"
+    if not path.is_file():
+        return None
+    record: dict[str, Any] = json.loads(path.read_text())
+    if "init_scenario" not in record:
+        done = source_origin(Path(str(record["init_from"])), int(record["init_steps"]))
+        record = {**done, **{k: v for k, v in record.items() if k != "init_steps"}}
+    return record
+
+
+def source_origin(source: Path, steps: int) -> dict[str, Any]:
+    """What a warm start from training state ``source``, of ``steps`` env steps, records.
+
+    The source run's folder (``RUN/checkpoints/STATE``) gives the suite it trained on (its
+    ``config.yaml``) and the steps of its own warm start (its ``init_from.json``), which count
+    in the policy's training: a curriculum or a chain of warm starts shows whole.
+    """
+    run = source.parent.parent
+    suite = None
+    if (run / "config.yaml").is_file():
+        suite = (yaml.safe_load((run / "config.yaml").read_text()) or {}).get("scenario")
+    return {
+        "init_from": str(source),
+        "init_steps": steps + init_steps(run),
+        "init_scenario": None if suite is None else str(suite),  # null: not known
+    }
 
 
 def set_learning_rate(runner: CrowdRunner, rate: float) -> None:
@@ -360,26 +402,9 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
         raise ConfigError(f"init_from: {source}: does not fit this run's model: {exc}") from None
     runner.alg.actor.reset()
     runner.alg.critic.reset()
-    origin = {"init_from": str(source), "init_steps": int(state.get("env_steps", 0))}
-    suite = origin_scenario(source)
-    if suite is not None:
-        origin["init_scenario"] = suite
+    origin = source_origin(source, int(state.get("env_steps", 0)))
     (out / "init_from.json").write_text(json.dumps(origin) + "\n")
     print(f"initialised from {source} ({origin['init_steps']} steps)")
-
-
-def origin_scenario(source: Path) -> str | None:
-    """The suite the run that wrote training state ``source`` trained on, or ``None``.
-
-    Read from that run's ``config.yaml``, beside ``checkpoints/`` (``RUN/checkpoints/STATE``);
-    ``None`` where the state does not lie in a run folder. A warm start from another suite (a
-    curriculum) records it, so that the policy's provenance says where its first steps went.
-    """
-    config = source.parent.parent / "config.yaml"
-    if not config.is_file():
-        return None
-    suite = (yaml.safe_load(config.read_text()) or {}).get("scenario")
-    return str(suite) if suite is not None else None
 
 
 def export_run(
@@ -408,12 +433,9 @@ def export_run(
         "iterations": runner.iterations_done,
         "wall_time": round(runner.wall_time, 1),
     }
-    if (out / "init_from.json").exists():  # a warm start: say from what, and on which suite
-        meta.update(json.loads((out / "init_from.json").read_text()))
-        if "init_scenario" not in meta:  # a run started before warm starts recorded it
-            suite = origin_scenario(Path(str(meta["init_from"])))
-            if suite is not None:
-                meta["init_scenario"] = suite
+    origin = warm_start_origin(out)
+    if origin is not None:  # a warm start: say from what, after how many steps, on which suite
+        meta.update(origin)
     if (out / AMENDED).exists():  # rate changes added mid-run: when
         meta["amended"] = [json.loads(line) for line in (out / AMENDED).read_text().splitlines()]
     if exported_from is not None:

@@ -8,6 +8,7 @@
 # everything else as training/intention_gru_low.yaml: a curriculum, its high-density steps
 # counted in the budget (init_steps). The optimizer starts afresh, as in every warm start.
 # Judged by the deterministic policy on seed 500 of low_density (training/evaluate_snapshots.py).
+# Chosen: its 500,160-step snapshot is the shipped policy (planners/checkpoints/).
 # Launch: crowdbench train training/probes/curriculum_low.yaml --out runs/probes/curriculum_low
 name: probe_curriculum_low
 init_from: runs/train/intention_gru_high/checkpoints/step_11022720.pt

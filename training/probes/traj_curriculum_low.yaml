@@ -6,6 +6,7 @@
 # training/intention_gru_traj_low.yaml. init_steps records the 7,000,320 alone; the warm start
 # behind it is in that run's init_from.json. The optimizer starts afresh.
 # Judged by the deterministic policy on seed 500 of low_density (training/evaluate_snapshots.py).
+# Chosen: its 500,160-step snapshot is the shipped policy (planners/checkpoints/).
 # Launch: crowdbench train training/probes/traj_curriculum_low.yaml \
 #           --out runs/probes/traj_curriculum_low
 name: probe_traj_curriculum_low
