@@ -561,3 +561,34 @@ def test_learning_rate_steps_are_checked(tmp_path):
     ppo = {"learning_rate_steps": {10: 1e-4}, "schedule": "adaptive"}
     with pytest.raises(ConfigError, match="needs schedule: fixed"):
         load_config(_tiny_config(tmp_path, ppo=ppo))
+
+
+def test_a_run_can_start_from_a_shipped_policy(tmp_path):
+    """init_from a policy checkpoint (NAME.pt): the actor is the policy's, the critic fresh."""
+    from crowdbench.training.train import load_config, make_runner, train
+    from planners.intention_gru.model import load_policy
+
+    exported = train(_tiny_config(tmp_path), tmp_path / "first")  # first/tiny_low.pt
+    policy, _ = load_policy(exported)
+    # to_policy reversed: the actor loaded from the policy gives back the same policy
+    runner, _ = make_runner(load_config(_tiny_config(tmp_path)), None)
+    runner.alg.actor.from_policy(policy)
+    again = runner.alg.actor.to_policy().state_dict()
+    assert all(torch.equal(again[k], v) for k, v in policy.state_dict().items())
+    with pytest.raises(ValueError, match="critic"):
+        runner.alg.critic.from_policy(policy)
+    second = tmp_path / "second"
+    path = train(_tiny_config(tmp_path, total_steps=32, init_from=str(exported)), second)
+    origin = json.loads((second / "init_from.json").read_text())
+    assert origin == {
+        "init_from": str(exported),
+        "init_steps": 64,
+        "init_scenario": "low_density",
+        "init_critic": "fresh",
+    }
+    info = json.loads(path.with_suffix(".json").read_text())
+    assert info["init_steps"] == 64 and info["init_critic"] == "fresh"
+    # after one iteration at lr 1e-3 the actor is near the policy's weights
+    after = torch.load(second / "checkpoints" / "last.pt", weights_only=True)["actor_state_dict"]
+    name = next(k for k in after if k.startswith("trunk.") and k.endswith("weight"))
+    assert (after[name] - policy.state_dict()[name]).abs().max() < 0.05

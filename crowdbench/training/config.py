@@ -116,7 +116,9 @@ class TrainConfig:
     init_from: str | None = param(
         None,
         doc="start from the actor and critic weights of another run's training checkpoint "
-        "(its checkpoints/last.pt); its steps are recorded, not counted in total_steps",
+        "(its checkpoints/last.pt), or from the actor of a planner's policy checkpoint (a "
+        "shipped NAME.pt; the critic starts fresh); its steps are recorded, not counted in "
+        "total_steps",
     )
 
 

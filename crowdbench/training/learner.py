@@ -50,6 +50,10 @@ class Learner:
         save_policy: ``(policy, path, meta) -> path``: writes the planner's checkpoint.
         export_onnx: ``(checkpoint, out_path) -> out_path``, or ``None`` where the planner
             has no ONNX export.
+        load_policy: ``path -> (policy, meta)``: reads the planner's checkpoint, so that a run
+            can start from a shipped policy (``init_from: NAME.pt``; the actor's model must
+            then provide ``from_policy(policy)``, the inverse of ``to_policy()``), or ``None``
+            where runs start only from training states.
     """
 
     input_keys: tuple[str, ...]
@@ -58,6 +62,7 @@ class Learner:
     rsl_models: Callable[[dict[str, Any], bool], dict[str, dict[str, Any]]]
     save_policy: Callable[[Any, Path, Mapping[str, Any]], Path]
     export_onnx: Callable[[str | Path, str | Path], Path] | None = None
+    load_policy: Callable[[Path], tuple[Any, dict[str, Any]]] | None = None
 
 
 def learner_of(planner: str) -> Learner:

@@ -222,7 +222,7 @@ def train(
         runner.load(ckpt)
         print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
     elif cfg.init_from is not None:
-        warm_start(runner, Path(cfg.init_from), out)
+        warm_start(runner, Path(cfg.init_from), out, cfg.planner)
     batch = cfg.num_envs * cfg.ppo.num_steps_per_env
     iterations = max(1, math.ceil(cfg.total_steps / batch))
     log = ProgressLog(out / PROGRESS, runner.iterations_done)
@@ -385,19 +385,28 @@ def rates_before(rows: list[dict[str, Any]], window: int = FINAL_WINDOW) -> dict
     return rates
 
 
-def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
-    """Copy the actor and critic weights of ``source`` (a training checkpoint) into ``runner``.
+def warm_start(runner: CrowdRunner, source: Path, out: Path, planner: str) -> None:
+    """Copy the weights of ``source`` into ``runner``: a training state, or a shipped policy.
 
-    The optimizer, counters and episodes start afresh; where the weights came from (and after
-    how many steps) is written to ``OUT/init_from.json`` and into the exported metadata.
+    A training checkpoint gives the actor and the critic. A policy checkpoint of ``planner``
+    (its learner's ``load_policy``; a shipped ``NAME.pt``, say) gives the actor alone: the
+    critic keeps its fresh weights and learns the values from the first update on. The
+    optimizer, counters and episodes start afresh; where the weights came from, after how many
+    steps and on which suite is written to ``OUT/init_from.json`` and into the exported
+    metadata.
     """
     if not source.is_file():
         raise ConfigError(f"init_from: {source}: no such training checkpoint")
     try:
         state = read_checkpoint(source)
-        runner.alg.load(state, {"actor": True, "critic": True}, True)
     except ConfigError as exc:
-        raise ConfigError(f"init_from: {exc}") from None
+        load = learner_of(planner).load_policy
+        if load is None or not _is_policy_file(source):
+            raise ConfigError(f"init_from: {exc}") from None
+        _start_from_policy(runner, source, out, *load(source))
+        return
+    try:
+        runner.alg.load(state, {"actor": True, "critic": True}, True)
     except (RuntimeError, KeyError, ValueError, TypeError) as exc:
         raise ConfigError(f"init_from: {source}: does not fit this run's model: {exc}") from None
     runner.alg.actor.reset()
@@ -405,6 +414,37 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path) -> None:
     origin = source_origin(source, int(state.get("env_steps", 0)))
     (out / "init_from.json").write_text(json.dumps(origin) + "\n")
     print(f"initialised from {source} ({origin['init_steps']} steps)")
+
+
+def _is_policy_file(path: Path) -> bool:
+    """Whether ``path`` holds a planner's policy checkpoint (a dict with a ``state_dict``)."""
+    try:
+        blob = torch.load(path, weights_only=True, map_location="cpu")
+    except Exception:  # noqa: BLE001 - unreadable: not a policy file either
+        return False
+    return isinstance(blob, dict) and "state_dict" in blob and "actor_state_dict" not in blob
+
+
+def _start_from_policy(
+    runner: CrowdRunner, source: Path, out: Path, policy: Any, meta: dict[str, Any]
+) -> None:
+    """Warm start the actor from an exported ``policy`` (``meta``: its checkpoint's record)."""
+    try:
+        runner.alg.actor.from_policy(policy)
+    except (AttributeError, ValueError, KeyError) as exc:
+        raise ConfigError(f"init_from: {source}: does not fit this run's model: {exc}") from None
+    runner.alg.actor.reset()
+    runner.alg.critic.reset()
+    suite = meta.get("training_scenario")
+    origin = {
+        "init_from": str(source),
+        # the policy's own steps and those of its warm start: its whole training
+        "init_steps": int(meta.get("steps", 0)) + int(meta.get("init_steps", 0)),
+        "init_scenario": None if suite is None else str(suite),
+        "init_critic": "fresh",  # a shipped policy holds no critic
+    }
+    (out / "init_from.json").write_text(json.dumps(origin) + "\n")
+    print(f"initialised the actor from policy {source} ({origin['init_steps']} steps)")
 
 
 def export_run(

@@ -34,6 +34,7 @@ from planners.intention_gru.model import (
     IntentionGRUNet,
     IntentionGRUPolicy,
     load_model_config,
+    load_policy,
     make_head,
     policy_inputs,
     save_policy,
@@ -213,6 +214,32 @@ class IntentionGRUModel(nn.Module):
         policy.load_state_dict({k: v.detach().cpu() for k, v in state.items()})
         return policy.eval()
 
+    def from_policy(self, policy: IntentionGRUPolicy) -> None:
+        """Load an inference policy's weights into this actor: :meth:`to_policy` reversed.
+
+        The trunk, the action head and the Gaussian's log-std; the critic's head, which a
+        shipped policy does not hold, keeps its own weights.
+
+        Raises:
+            ValueError: this model is the critic, or the policy's sizes are not this model's.
+        """
+        if self.distribution is None:
+            raise ValueError("the critic is not a policy")
+        state = policy.state_dict()
+        net = {k[len("trunk.") :]: v for k, v in state.items() if k.startswith("trunk.")}
+        head = {k[len("head.") :]: v for k, v in state.items() if k.startswith("head.")}
+        try:
+            self.net.load_state_dict(net)
+            self.head.load_state_dict(head)
+        except RuntimeError as exc:
+            raise ValueError(str(exc).strip().splitlines()[0]) from None
+        dist = self.distribution
+        with torch.no_grad():
+            if hasattr(dist, "log_std_param"):
+                dist.log_std_param.copy_(state["log_std"])
+            else:
+                dist.std_param.copy_(state["log_std"].exp())
+
 
 def encode_packed(net: IntentionGRUNet, obs: TensorDict, buckets: int) -> torch.Tensor:
     """``net.encode`` of a flat batch, the slots trimmed to what each part of it uses.
@@ -260,4 +287,5 @@ LEARNER = Learner(
     rsl_models=rsl_models,
     save_policy=save_policy,
     export_onnx=export_onnx,
+    load_policy=load_policy,
 )
