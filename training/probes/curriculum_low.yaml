@@ -8,7 +8,8 @@
 # everything else as training/intention_gru_low.yaml: a curriculum, its high-density steps
 # counted in the budget (init_steps). The optimizer starts afresh, as in every warm start.
 # Judged by the deterministic policy on seed 500 of low_density (training/evaluate_snapshots.py).
-# Chosen: its 500,160-step snapshot is the shipped policy (planners/checkpoints/).
+# Its 500,160-step snapshot was shipped at c074c65, then replaced by curriculum_low_policy.yaml's
+# (it collided in 6.6 % on the low-density board: planners/checkpoints/README.md, "Curriculum").
 # Launch: crowdbench train training/probes/curriculum_low.yaml --out runs/probes/curriculum_low
 name: probe_curriculum_low
 init_from: runs/train/intention_gru_high/checkpoints/step_11022720.pt

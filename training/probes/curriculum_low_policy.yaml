@@ -5,6 +5,7 @@
 # against orca's 0.602). A shipped policy holds the actor alone: the critic head starts fresh
 # (init_critic in init_from.json), on the shared trunk. Everything else as curriculum_low.yaml.
 # Judged by the deterministic policy on seed 500 of low_density (training/evaluate_snapshots.py).
+# Chosen: its 250,080-step snapshot is the shipped intention_gru_low.pt (planners/checkpoints/).
 # Launch: crowdbench train training/probes/curriculum_low_policy.yaml \
 #           --out runs/probes/curriculum_low_policy
 name: probe_curriculum_low_policy
