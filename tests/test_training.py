@@ -588,6 +588,12 @@ def test_a_run_can_start_from_a_shipped_policy(tmp_path):
     }
     info = json.loads(path.with_suffix(".json").read_text())
     assert info["init_steps"] == 64 and info["init_critic"] == "fresh"
+    # a policy of another size does not fit, and says so in one line
+    from planners.intention_gru.model import IntentionGRUPolicy, load_model_config, save_policy
+
+    wide = save_policy(IntentionGRUPolicy(load_model_config("cpu")), tmp_path / "wide.pt", {})
+    with pytest.raises(ConfigError, match="init_from: .*wide.pt: does not fit this run's model"):
+        train(_tiny_config(tmp_path, init_from=str(wide)), tmp_path / "wide_run")
     # after one iteration at lr 1e-3 the actor is near the policy's weights
     after = torch.load(second / "checkpoints" / "last.pt", weights_only=True)["actor_state_dict"]
     name = next(k for k in after if k.startswith("trunk.") and k.endswith("weight"))

@@ -396,14 +396,18 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path, planner: str) -> No
     metadata.
     """
     if not source.is_file():
-        raise ConfigError(f"init_from: {source}: no such training checkpoint")
+        raise ConfigError(f"init_from: {source}: no such training checkpoint or policy file")
     try:
         state = read_checkpoint(source)
     except ConfigError as exc:
         load = learner_of(planner).load_policy
         if load is None or not _is_policy_file(source):
             raise ConfigError(f"init_from: {exc}") from None
-        _start_from_policy(runner, source, out, *load(source))
+        try:
+            policy, meta = load(source)
+        except ConfigError as bad:
+            raise ConfigError(f"init_from: {bad}") from None
+        _start_from_policy(runner, source, out, policy, meta)
         return
     try:
         runner.alg.load(state, {"actor": True, "critic": True}, True)
