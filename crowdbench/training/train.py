@@ -405,19 +405,27 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path, planner: str) -> No
             raise ConfigError(f"init_from: {exc}") from None
         try:
             policy, meta = load(source)
+            runner.alg.actor.from_policy(policy)
         except ConfigError as bad:
             raise ConfigError(f"init_from: {bad}") from None
-        _start_from_policy(runner, source, out, policy, meta)
-        return
-    try:
-        runner.alg.load(state, {"actor": True, "critic": True}, True)
-    except (RuntimeError, KeyError, ValueError, TypeError) as exc:
-        raise ConfigError(f"init_from: {source}: does not fit this run's model: {exc}") from None
+        except (AttributeError, ValueError, KeyError) as bad:
+            raise _misfit(source, bad) from None
+        origin, what = policy_origin(source, meta), "the actor (a policy) "
+    else:
+        try:
+            runner.alg.load(state, {"actor": True, "critic": True}, True)
+        except (RuntimeError, KeyError, ValueError, TypeError) as bad:
+            raise _misfit(source, bad) from None
+        origin, what = source_origin(source, int(state.get("env_steps", 0))), ""
     runner.alg.actor.reset()
     runner.alg.critic.reset()
-    origin = source_origin(source, int(state.get("env_steps", 0)))
     (out / "init_from.json").write_text(json.dumps(origin) + "\n")
-    print(f"initialised from {source} ({origin['init_steps']} steps)")
+    print(f"initialised {what}from {source} ({origin['init_steps']} steps)")
+
+
+def _misfit(source: Path, exc: Exception) -> ConfigError:
+    """The one-line error of weights in ``source`` that do not fit the run's model."""
+    return ConfigError(f"init_from: {source}: does not fit this run's model: {exc}")
 
 
 def _is_policy_file(path: Path) -> bool:
@@ -429,26 +437,16 @@ def _is_policy_file(path: Path) -> bool:
     return isinstance(blob, dict) and "state_dict" in blob and "actor_state_dict" not in blob
 
 
-def _start_from_policy(
-    runner: CrowdRunner, source: Path, out: Path, policy: Any, meta: dict[str, Any]
-) -> None:
-    """Warm start the actor from an exported ``policy`` (``meta``: its checkpoint's record)."""
-    try:
-        runner.alg.actor.from_policy(policy)
-    except (AttributeError, ValueError, KeyError) as exc:
-        raise ConfigError(f"init_from: {source}: does not fit this run's model: {exc}") from None
-    runner.alg.actor.reset()
-    runner.alg.critic.reset()
+def policy_origin(source: Path, meta: dict[str, Any]) -> dict[str, Any]:
+    """What a warm start from an exported policy records (``meta``: its checkpoint's record)."""
     suite = meta.get("training_scenario")
-    origin = {
+    return {
         "init_from": str(source),
         # the policy's own steps and those of its warm start: its whole training
         "init_steps": int(meta.get("steps", 0)) + int(meta.get("init_steps", 0)),
         "init_scenario": None if suite is None else str(suite),
         "init_critic": "fresh",  # a shipped policy holds no critic
     }
-    (out / "init_from.json").write_text(json.dumps(origin) + "\n")
-    print(f"initialised the actor from policy {source} ({origin['init_steps']} steps)")
 
 
 def export_run(
