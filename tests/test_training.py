@@ -404,6 +404,25 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
     assert logged[-1]["state"] == "tiny_low.pt" and logged[-1]["episodes"] == 2
     assert logged[-1]["F"] == logged[-2]["F"]  # the same policy as last.pt, the same episodes
 
+    # --seeds: a line per seed, then the mean of the seeds' F (a board's arithmetic) and the
+    # pooled episodes' F; each seed logged apart, the first seed's as the one-seed run's
+    monkeypatch.setattr(sys, "argv", [*argv, "--state", "last.pt", "--seeds", "2"])
+    runpy.run_path(str(script), run_name="__main__")
+    lines = capsys.readouterr().out.splitlines()
+    per_seed = [line for line in lines if line.startswith("last.pt (seed ")]
+    assert [line.split()[2] for line in per_seed] == ["500)", "501)"]
+    (summary,) = [line for line in lines if line.startswith("last.pt (all)")]
+    fs = [float(line.split()[-1]) for line in per_seed]
+    mean = float(summary.split("F mean of seeds ")[1].split()[0])
+    assert mean == pytest.approx(sum(fs) / 2, abs=1e-3) and "pooled" in summary
+    logged = [json.loads(line) for line in (tmp_path / "run" / "evaluations.jsonl").open()]
+    assert [(r["seed"], r["episodes"]) for r in logged[-2:]] == [(500, 2), (501, 2)]
+    assert logged[-2]["F"] == logged[-3]["F"]  # seed 500: the one-seed run's episodes again
+    monkeypatch.setattr(sys, "argv", [*argv, "--seeds", "0"])
+    with pytest.raises(SystemExit):
+        runpy.run_path(str(script), run_name="__main__")
+    assert "--seeds and --episodes must be at least 1" in capsys.readouterr().err
+
 
 def test_path_statistics_tell_a_straight_path_from_a_kinked_or_creeping_one():
     import runpy

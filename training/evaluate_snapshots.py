@@ -18,6 +18,10 @@ the same way, the shipped one for instance, so that a new snapshot is compared w
 same episodes; its line is named by the file, its steps read from the JSON beside it.
 ``--paths`` adds a line of path statistics per state (:func:`path_statistics`): how fast and
 how straight the robot goes, which tells a policy that stops or wanders from one that rushes.
+``--seeds K`` plays ``--episodes`` episodes of each of the K seeds from ``--seed`` on, prints
+a line per seed and one with the mean over seeds of each seed's ``F`` (with its standard
+deviation), the leaderboard's arithmetic, beside the ``F`` of all the episodes pooled: ``F_saf``
+bends steeply near ``tau_S``, so the two differ, and only the first is what a board reports.
 
 Choose on a seed that neither training (``env_seed``, 1000 by default) nor the leaderboards
 (the suites' seeds 0-9) use, so that the choice is not fitted to the scores it is judged by;
@@ -110,7 +114,13 @@ def main() -> None:
     parser.add_argument("config", help="the run's training config")
     parser.add_argument("--out", required=True, help="the run folder")
     parser.add_argument("--seed", type=int, default=500, help="episode seed (not 0-9, not 1000)")
-    parser.add_argument("--episodes", type=int, default=100, help="episodes per state")
+    parser.add_argument("--episodes", type=int, default=100, help="episodes per state and seed")
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        default=1,
+        help="seeds from --seed on (each scored apart, then F averaged over them as a board does)",
+    )
     parser.add_argument("--workers", type=int, default=1, help="worker processes")
     parser.add_argument(
         "--skip-scored", action="store_true", help=f"skip states already in RUN/{EVALUATIONS}"
@@ -142,6 +152,8 @@ def main() -> None:
         help="also score this exported policy (.pt, e.g. the shipped one; repeatable)",
     )
     args = parser.parse_args()
+    if args.seeds < 1 or args.episodes < 1:
+        parser.error("--seeds and --episodes must be at least 1")
     run = Path(args.out)
     policies = [Path(f) for f in args.policy]
     for policy_file in policies:
@@ -157,12 +169,16 @@ def main() -> None:
                 f"(there: {', '.join(sorted(names)) or 'none'})"
             )
         chosen = [p for p in chosen if p.name in args.state]
-    done = scored(run, args.seed, args.episodes) if args.skip_scored else set()
+    seeds = range(args.seed, args.seed + args.seeds)
+    done: set[tuple[str, int]] = set()
+    if args.skip_scored:  # scored at every one of the seeds
+        done = set.intersection(*(scored(run, seed, args.episodes) for seed in seeds))
     cfg = load_config(args.config)
     save_policy = learner_of(cfg.planner).save_policy
     suite = training_scenario(cfg)
     planner_class = resolve(cfg.planner)
-    print(f"{cfg.name}: {args.episodes} episodes of seed {args.seed} of {suite.name}")
+    which = f"seed {args.seed}" if args.seeds == 1 else f"each of seeds {seeds[0]}-{seeds[-1]}"
+    print(f"{cfg.name}: {args.episodes} episodes of {which} of {suite.name}")
     print(
         f"{'state':<22} {'steps':>10} {'success':>8} {'collision':>9} {'timeout':>8} "
         f"{'M_cdr':>6} {'F':>6}"
@@ -176,22 +192,47 @@ def main() -> None:
             suite,
             [name],
             folder,
-            seeds=1,
+            seeds=args.seeds,
             episodes=args.episodes,
             first_seed=args.seed,
             workers=args.workers,
             progress=False,
         )
         rows = read_results(results)
-        records = [EpisodeRecord.from_dict({k: r[k] for k in RECORD_KEYS}) for r in rows]
-        metrics = compute_metrics(records)
-        scores = score(metrics, tau_S=suite.scoring.tau_S)
-        print(
-            f"{label:<22} {steps if steps is not None else '?':>10} {metrics['M_sr']:>8.1%} "
-            f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f} "
-            f"{scores['F']:>6.3f}",
-            flush=True,
-        )
+        by_seed: dict[int, list[EpisodeRecord]] = {}
+        for r in rows:
+            record = EpisodeRecord.from_dict({k: r[k] for k in RECORD_KEYS})
+            by_seed.setdefault(int(r["seed"]), []).append(record)
+        per_seed = []
+        for seed, records in sorted(by_seed.items()):
+            metrics = compute_metrics(records)
+            f = score(metrics, tau_S=suite.scoring.tau_S)["F"]
+            per_seed.append(f)
+            shown = label if args.seeds == 1 else f"{label} (seed {seed})"
+            print(_line(shown, steps, metrics, f), flush=True)
+            row = {
+                "state": label,
+                "steps": steps,
+                "seed": seed,
+                "episodes": len(records),
+                "success": metrics["M_sr"],
+                "collision": metrics["M_cr"],
+                "timeout": metrics["M_tr"],
+                "M_cdr": metrics["M_cdr"],
+                "F": f,
+            }
+            with open(run / EVALUATIONS, "a") as out:
+                out.write(json.dumps(row) + "\n")
+        if args.seeds > 1:
+            pooled = compute_metrics([e for records in by_seed.values() for e in records])
+            pooled_f = score(pooled, tau_S=suite.scoring.tau_S)["F"]
+            print(
+                f"{label + ' (all)':<22} {steps if steps is not None else '?':>10} "
+                f"{pooled['M_sr']:>8.1%} {pooled['M_cr']:>9.1%} {pooled['M_tr']:>8.1%} "
+                f"{pooled['M_cdr']:>6.3f}  F mean of seeds {np.mean(per_seed):.3f} "
+                f"± {np.std(per_seed, ddof=1):.3f}, pooled {pooled_f:.3f}",
+                flush=True,
+            )
         if args.paths:
             paths = path_statistics(rows, suite.world.dt)
             print(
@@ -200,19 +241,6 @@ def main() -> None:
                 f"windows penalised, curvature term {paths['curvature_return']:.2f}/episode",
                 flush=True,
             )
-        row = {
-            "state": label,
-            "steps": steps,
-            "seed": args.seed,
-            "episodes": args.episodes,
-            "success": metrics["M_sr"],
-            "collision": metrics["M_cr"],
-            "timeout": metrics["M_tr"],
-            "M_cdr": metrics["M_cdr"],
-            "F": scores["F"],
-        }
-        with open(run / EVALUATIONS, "a") as f:
-            f.write(json.dumps(row) + "\n")
 
     seen: dict[int, str] = {}  # steps -> state: last.pt is often the final snapshot again
     with tempfile.TemporaryDirectory() as tmp:
@@ -234,6 +262,14 @@ def main() -> None:
             play(state.name, runner.env_steps, path, Path(tmp) / state.stem)
         for i, policy_file in enumerate(policies):
             play(policy_file.name, exported_steps(policy_file), policy_file, Path(tmp) / f"p{i}")
+
+
+def _line(label: str, steps: int | None, metrics: dict[str, float], f: float) -> str:
+    """One printed line: a state's rates, ``M_cdr`` and ``F`` on one seed's episodes."""
+    return (
+        f"{label:<22} {steps if steps is not None else '?':>10} {metrics['M_sr']:>8.1%} "
+        f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f} {f:>6.3f}"
+    )
 
 
 def exported_steps(policy_file: Path) -> int | None:
