@@ -321,6 +321,30 @@ def test_held_out_scores_keep_the_main_protocol_and_one_line_per_state(tmp_path)
     ]  # fmt: skip
 
 
+def test_held_out_scores_average_a_protocol_of_several_seeds_and_leave_out_other_runs(tmp_path):
+    from crowdbench.training.curves import evaluation_protocols, protocol_label
+
+    def on(seed: int, state: str, steps: int, success: float) -> dict:
+        return {**_scored(state, steps, success, seed=seed, episodes=500), "seeds": [504, 505]}
+
+    lines = [
+        on(504, "step_1000.pt", 1000, 0.90), on(505, "step_1000.pt", 1000, 0.96),
+        on(504, "step_2000.pt", 2000, 0.80), on(505, "step_2000.pt", 2000, 0.90),
+        on(504, "shipped.pt", 1000, 0.90), on(505, "shipped.pt", 1000, 0.96),  # step_1000 again
+        on(504, "start.pt", 9000, 0.95), on(505, "start.pt", 9000, 0.97),  # another run's
+        _scored("step_1000.pt", 1000, 0.5, seed=502, episodes=500),  # seed 502 alone
+    ]  # fmt: skip
+    (tmp_path / "evaluations.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    two, one = evaluation_protocols(tmp_path)
+    assert [(r["steps"], r["success"], r["collision"]) for r in two] == [
+        (1000, pytest.approx(0.93), pytest.approx(0.07)),
+        (2000, pytest.approx(0.85), pytest.approx(0.15)),
+    ]  # fmt: skip
+    assert protocol_label(two[0]) == "2 x 500 ep. of seeds 504-505"
+    assert [(r["steps"], r["success"]) for r in one] == [(1000, 0.5)]
+    assert protocol_label(one[0]) == "500 ep. of seed 502"
+
+
 def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
     run = _training_run(tmp_path / "run", 40)
     (run / "evaluations.jsonl").write_text(

@@ -249,6 +249,13 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     assert IntentionGRU(checkpoint=str(exported)).training_scenario == "low_density"
     with pytest.raises(ConfigError, match="no such training state"):
         train(config, snap, export_from=snap / "checkpoints" / "step_1.pt")
+    # or by its name alone, found in the run's checkpoints
+    again = train(_tiny_config(tmp_path, snapshot_steps=40), snap, export_from="step_64.pt")
+    assert json.loads(again.with_suffix(".json").read_text())["exported_from"] == (
+        "checkpoints/step_64.pt"
+    )
+    with pytest.raises(ConfigError, match=r"step_1\.pt: no such training state \(nor "):
+        train(config, snap, export_from="step_1.pt")
 
     # the exported policy drives the robot of the PettingZoo env ...
     planner = IntentionGRU(checkpoint=str(path))
@@ -416,7 +423,9 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
     mean = float(summary.split("F mean of seeds ")[1].split()[0])
     assert mean == pytest.approx(sum(fs) / 2, abs=1e-3) and "pooled" in summary
     logged = [json.loads(line) for line in (tmp_path / "run" / "evaluations.jsonl").open()]
-    assert [(r["seed"], r["episodes"]) for r in logged[-2:]] == [(500, 2), (501, 2)]
+    assert [(r["seed"], r["seeds"], r["episodes"]) for r in logged[-2:]] == [
+        (500, [500, 501], 2), (501, [500, 501], 2),
+    ]  # fmt: skip
     assert logged[-2]["F"] == logged[-3]["F"]  # seed 500: the one-seed run's episodes again
     monkeypatch.setattr(sys, "argv", [*argv, "--seeds", "0"])
     with pytest.raises(SystemExit):

@@ -7,11 +7,12 @@ episodes of seed ``--seed`` of the run's training suite, by the suite runner (th
 as a leaderboard run); one line per state: steps, success, collision and timeout rates,
 the curvature discontinuity ratio ``M_cdr`` and the composite ``F`` of these episodes.
 
-Each line is also appended to ``RUN/evaluations.jsonl`` (state, steps, seed, episodes, rates,
-``M_cdr``, ``F``), which ``training/resume.py keep`` keeps with the run: a run that spans
-sessions keeps only the snapshots it may still export (``keep --snapshot``), so the scores of
-the others are what the choice is made on. ``--skip-scored`` skips the states already in it for
-the same seed and episode count. ``--state NAME`` (repeatable) scores only the named states:
+Each line is also appended to ``RUN/evaluations.jsonl`` (state, steps, seed, the protocol's
+seeds (first, last), episodes, rates, ``M_cdr``, ``F``), which ``training/resume.py keep``
+keeps with the run: a run that spans sessions keeps only the snapshots it may still export
+(``keep --snapshot``), so the scores of the others are what the choice is made on.
+``--skip-scored`` skips the states already in it for the same seed and episode count
+(every seed of ``--seeds``). ``--state NAME`` (repeatable) scores only the named states:
 the finalists of a 100-episode pass, played again on more episodes (``--episodes 500``) to
 choose among them with less noise. ``--policy FILE`` (repeatable) scores an exported policy
 the same way, the shipped one for instance, so that a new snapshot is compared with it on the
@@ -214,6 +215,7 @@ def main() -> None:
                 "state": label,
                 "steps": steps,
                 "seed": seed,
+                "seeds": [seeds[0], seeds[-1]],  # the protocol's, first and last
                 "episodes": len(records),
                 "success": metrics["M_sr"],
                 "collision": metrics["M_cr"],

@@ -34,5 +34,5 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         "--export-from",
         metavar="STATE",
         help="train nothing: export the policy of this training state of the run "
-        "(OUT/checkpoints/step_<steps>.pt or last.pt)",
+        "(OUT/checkpoints/step_<steps>.pt or last.pt: its path, or its name alone)",
     )

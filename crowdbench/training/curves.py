@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections import Counter
+import re
 from pathlib import Path
 from typing import Any
 
@@ -69,22 +69,55 @@ def read_evaluations(folder: str | Path) -> list[dict[str, Any]]:
 
 
 def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
-    """Every protocol's held-out scores (:func:`read_evaluations`), most lines first.
+    """Every protocol's held-out scores (:func:`read_evaluations`), the most states first.
 
-    A protocol is a seed and an episode count: the 100-episode pass over every snapshot, and
-    the finalists played again on 500 episodes, say. Each is one line per steps, in step order;
-    lines without steps (an exported policy with no JSON) are left out.
+    A protocol is an episode count and the seeds it was played on: the 100-episode pass over
+    every snapshot on seed 500 and the finalists again on 10 x 500 episodes of seeds 504-513,
+    say (``evaluate_snapshots.py --seeds``, whose lines name their ``seeds``, first and last;
+    a line without is its one seed). Each is one line per steps, in step order; a protocol
+    of several seeds has each state's rates and ``F`` averaged over its seeds, as a board
+    averages them, with ``seed`` its first. Left out: lines without steps (an exported policy
+    with no JSON), and an exported policy (``--policy``) that is not one of the run's own
+    states (a ``step_<steps>.pt`` or ``last.pt`` at its steps): the start of a warm start, for
+    instance, whose steps are another run's. Ties go to the protocol of more episodes.
     """
     path = Path(folder) / "evaluations.jsonl"
     if not path.is_file():
         return []
     rows = [r for r in _json_lines(path) if r.get("steps") is not None]
-    protocols = Counter((r.get("seed"), r.get("episodes")) for r in rows)
+    own = {r["steps"] for r in rows if _OWN_STATE.fullmatch(str(r.get("state", "")))}
+    rows = [r for r in rows if r["steps"] in own]
+    # (episodes, (first seed, last seed)) -> steps -> seed -> line; a field may be missing
+    groups: dict[tuple[Any, tuple[Any, ...]], dict[int, dict[Any, dict[str, Any]]]] = {}
+    for r in rows:
+        seeds = tuple(r.get("seeds") or (r.get("seed"), r.get("seed")))
+        by_steps = groups.setdefault((r.get("episodes"), seeds), {})
+        by_steps.setdefault(r["steps"], {})[r.get("seed")] = r  # a state scored again: the last
     out = []
-    for protocol, _ in protocols.most_common():
-        by_steps = {r["steps"]: r for r in rows if (r.get("seed"), r.get("episodes")) == protocol}
-        out.append([by_steps[k] for k in sorted(by_steps)])
-    return out
+    for (episodes, seeds), by_steps in groups.items():
+        lines = []
+        for steps in sorted(by_steps):
+            per_seed = list(by_steps[steps].values())
+            line = {**per_seed[0], "seed": seeds[0], "seeds": list(seeds), "episodes": episodes}
+            for key in ("success", "collision", "timeout", "M_cdr", "F"):
+                values = [r[key] for r in per_seed if r.get(key) is not None]
+                line[key] = float(np.mean(values)) if values else None
+            lines.append(line)
+        n_seeds = seeds[1] - seeds[0] + 1 if None not in seeds else 1
+        out.append((len(lines), (episodes or 0) * n_seeds, lines))
+    out.sort(key=lambda item: (-item[0], -item[1]))
+    return [lines for _, _, lines in out]
+
+
+_OWN_STATE = re.compile(r"step_\d+\.pt|last\.pt")  # a run's own training states
+
+
+def protocol_label(line: dict[str, Any]) -> str:
+    """How a protocol's held-out points are named in a legend: its episodes and seeds."""
+    first, last = line.get("seeds") or (line["seed"], line["seed"])
+    if first == last:
+        return f"{line['episodes']} ep. of seed {first}"
+    return f"{last - first + 1} x {line['episodes']} ep. of seeds {first}-{last}"
 
 
 # how each protocol's held-out points are drawn, most lines first: colour, marker, size (a
@@ -144,7 +177,7 @@ def plot_training(
                 color=colour,
                 ms=size,
                 zorder=3 - 0.1 * i,  # the larger later markers behind the main protocol's
-                label=f"held out (deterministic, {first['episodes']} ep. of seed {first['seed']})",
+                label=f"held out (deterministic, {protocol_label(first)})",
             )
         ax.set_title(title)
         ax.set_xlabel("environment steps")

@@ -187,7 +187,8 @@ def train(
         resume: continue from ``OUT/checkpoints/last.pt`` when it exists.
         total_steps: environment steps of the whole run (overrides the config's).
         export_from: train nothing: export the policy of this training state of the run
-            (a snapshot ``OUT/checkpoints/step_<steps>.pt``, or ``last.pt``) instead; its
+            (a snapshot ``OUT/checkpoints/step_<steps>.pt``, or ``last.pt``; its path, or
+            its name alone) instead; its
             steps, and the training rates of the episodes just before it, go in ``NAME.json``,
             and ``curves.png`` marks where it was taken.
 
@@ -342,8 +343,13 @@ def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
     """Export the policy of training state ``state`` of the run in ``out`` (see :func:`train`)."""
     from crowdbench.training.curves import read_progress
 
-    if not state.is_file():
-        raise ConfigError(f"export_from: {state}: no such training state")
+    # a path, or a state's name in the run: step_<steps>.pt, last.pt (in OUT/checkpoints)
+    found = next((p for p in (state, out / "checkpoints" / state) if p.is_file()), None)
+    if found is None:
+        raise ConfigError(
+            f"export_from: {state}: no such training state (nor {out / 'checkpoints' / state})"
+        )
+    state = found
     if not (out / PROGRESS).is_file():
         raise ConfigError(f"export_from: {out / PROGRESS} is missing: is {out} the run folder?")
     runner, env = load_state(cfg, state)
