@@ -1,6 +1,6 @@
 # IntentionGRU trained on the low-density suite (CrowdSim's crowd, docs/definitions.md §2).
 # The shipped intention_gru_low.pt no longer comes from this run: it is the curriculum of
-# training/probes/curriculum_low_policy.yaml (intention_gru_high.pt, then 2.5e5 steps on
+# training/probes/curriculum_low_policy.yaml (intention_gru_high.pt, then 1e6 steps on
 # low_density), which beats this run's best on held-out episodes (planners/checkpoints/
 # README.md, "Curriculum"); this run's figures stay there.
 # Launch: crowdbench train training/intention_gru_low.yaml --out runs/train/intention_gru_low

@@ -5,7 +5,10 @@
 # against orca's 0.602). A shipped policy holds the actor alone: the critic head starts fresh
 # (init_critic in init_from.json), on the shared trunk. Everything else as curriculum_low.yaml.
 # Judged by the deterministic policy on seed 500 of low_density (training/evaluate_snapshots.py).
-# Chosen: its 250,080-step snapshot is the shipped intention_gru_low.pt (planners/checkpoints/).
+# Chosen: its 1,000,320-step end is the shipped intention_gru_low.pt, on seeds 502-513 among
+# its snapshots and those of its replicates curriculum_low_policy_seed1/_seed2.yaml
+# (planners/checkpoints/README.md, "Choosing on more seeds"); its 250,080-step snapshot,
+# chosen on seed 500 alone, was shipped at c09d209.
 # Launch: crowdbench train training/probes/curriculum_low_policy.yaml \
 #           --out runs/probes/curriculum_low_policy
 name: probe_curriculum_low_policy
