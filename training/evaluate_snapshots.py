@@ -210,7 +210,7 @@ def main() -> None:
             f = score(metrics, tau_S=suite.scoring.tau_S)["F"]
             per_seed.append(f)
             shown = label if args.seeds == 1 else f"{label} (seed {seed})"
-            print(_line(shown, steps, metrics, f), flush=True)
+            print(f"{_rates(shown, steps, metrics)} {f:>6.3f}", flush=True)
             row = {
                 "state": label,
                 "steps": steps,
@@ -229,10 +229,8 @@ def main() -> None:
             pooled = compute_metrics([e for records in by_seed.values() for e in records])
             pooled_f = score(pooled, tau_S=suite.scoring.tau_S)["F"]
             print(
-                f"{label + ' (all)':<22} {steps if steps is not None else '?':>10} "
-                f"{pooled['M_sr']:>8.1%} {pooled['M_cr']:>9.1%} {pooled['M_tr']:>8.1%} "
-                f"{pooled['M_cdr']:>6.3f}  F mean of seeds {np.mean(per_seed):.3f} "
-                f"± {np.std(per_seed, ddof=1):.3f}, pooled {pooled_f:.3f}",
+                f"{_rates(label + ' (all)', steps, pooled)}  F mean of seeds "
+                f"{np.mean(per_seed):.3f} ± {np.std(per_seed, ddof=1):.3f}, pooled {pooled_f:.3f}",
                 flush=True,
             )
         if args.paths:
@@ -266,11 +264,11 @@ def main() -> None:
             play(policy_file.name, exported_steps(policy_file), policy_file, Path(tmp) / f"p{i}")
 
 
-def _line(label: str, steps: int | None, metrics: dict[str, float], f: float) -> str:
-    """One printed line: a state's rates, ``M_cdr`` and ``F`` on one seed's episodes."""
+def _rates(label: str, steps: int | None, metrics: dict[str, float]) -> str:
+    """A printed line's start: a state's label, steps, outcome rates and ``M_cdr``."""
     return (
         f"{label:<22} {steps if steps is not None else '?':>10} {metrics['M_sr']:>8.1%} "
-        f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f} {f:>6.3f}"
+        f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f}"
     )
 
 
