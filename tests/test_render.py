@@ -369,6 +369,15 @@ def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
         cli_plot_training.run(_cli("plot-training", str(run), "--out", str(cut), "--until", "0"))
 
 
+def test_rate_panels_span_the_plotted_rates_not_zero_to_one():
+    from crowdbench.training.curves import rate_limits
+
+    assert rate_limits([0.04, 0.06, float("nan")]) == pytest.approx((-0.01, 0.11))
+    assert rate_limits([0.9, 0.97, 1.0]) == pytest.approx((0.85, 1.02))  # clipped at the top
+    assert rate_limits([0.0, 0.8]) == pytest.approx((-0.02, 0.85))  # and at the bottom
+    assert rate_limits([]) == rate_limits([float("nan")]) == (-0.02, 1.02)
+
+
 SPEC = resolve_scenario("low_density")
 
 

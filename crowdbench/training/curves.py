@@ -125,6 +125,17 @@ def protocol_label(line: dict[str, Any]) -> str:
 HELD_OUT_STYLES = (("C3", "o", 4), ("C2", "s", 7), ("C4", "^", 8))
 
 
+def rate_limits(values: list[float] | np.ndarray, margin: float = 0.05) -> tuple[float, float]:
+    """The y range of a rate panel: the plotted rates with ``margin`` either side, within
+    [-0.02, 1.02], so that a run whose collisions stay near 4 % is not drawn flat on a 0-1
+    axis. No finite value: the whole [-0.02, 1.02]."""
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return -0.02, 1.02
+    return max(-0.02, float(finite.min()) - margin), min(1.02, float(finite.max()) + margin)
+
+
 def plot_training(
     logdir: str | Path,
     out_png: str | Path,
@@ -145,6 +156,7 @@ def plot_training(
     (stochastic policy), against the environment steps collected so far. Where the run folder
     has held-out scores (:func:`evaluation_protocols`), the success and collision panels show
     them as points, one marker a protocol: the deterministic policy of each scored state.
+    A rate panel spans the rates it draws (:func:`rate_limits`), not 0-1.
     """
     rows = read_progress(logdir)
     folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
@@ -162,14 +174,21 @@ def plot_training(
         ("collision_rate", "collision rate", "collision"),
     ]
     for ax, (key, title, held_key) in zip(axes, panels, strict=True):
+        drawn: list[float] = []
         if rows:
-            ax.plot(steps, smoothed(rows, key), lw=1.5, label="training episodes")
+            curve = smoothed(rows, key)
+            # The range leaves out the first rows' means over a handful of episodes (a 100 %
+            # collision rate over the first two, say): they are drawn, clipped.
+            seen = np.cumsum([r.get("episodes", 0) for r in rows])
+            drawn.extend(curve[seen >= SMOOTH_EPISODES // 5])
+            ax.plot(steps, curve, lw=1.5, label="training episodes")
         for i, (held_out, (colour, marker, size)) in enumerate(
             zip(protocols, HELD_OUT_STYLES, strict=False)
         ):
             if not held_key:
                 break
             first = held_out[0]
+            drawn.extend(r[held_key] for r in held_out)
             ax.plot(
                 [r["steps"] for r in held_out],
                 [r[held_key] for r in held_out],
@@ -183,16 +202,19 @@ def plot_training(
         ax.set_xlabel("environment steps")
         ax.grid(alpha=0.3)
         if key.endswith("rate"):
-            ax.set_ylim(-0.02, 1.02)
+            ax.set_ylim(*rate_limits(drawn))
         if mark_steps is not None:
             ax.axvline(mark_steps, color="0.3", ls="--", lw=1, label=f"exported ({mark_steps:.3g})")
-        if mark_steps is not None or (held_key and protocols):
-            ax.legend(loc="best", fontsize=8)
     name = folder.name
     if (folder / "config.yaml").exists():  # a run folder: its config names the run
         name = yaml.safe_load((folder / "config.yaml").read_text()).get("name", name)
     fig.suptitle(f"{name}: training curves (means over ~{SMOOTH_EPISODES} episodes)")
-    fig.tight_layout()
+    # One legend under the panels, from the panel that draws every kind of line: inside a
+    # panel it covered the rates.
+    handles, labels = axes[-1].get_legend_handles_labels()
+    if mark_steps is not None or protocols:
+        fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 4), fontsize=8)
+    fig.tight_layout(rect=(0, 0.09 if mark_steps is not None or protocols else 0, 1, 1))
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
