@@ -126,9 +126,11 @@ HELD_OUT_STYLES = (("C3", "o", 4), ("C2", "s", 7), ("C4", "^", 8))
 
 
 def rate_limits(values: list[float] | np.ndarray, margin: float = 0.05) -> tuple[float, float]:
-    """The y range of a rate panel: the plotted rates with ``margin`` either side, within
-    [-0.02, 1.02], so that a run whose collisions stay near 4 % is not drawn flat on a 0-1
-    axis. No finite value: the whole [-0.02, 1.02]."""
+    """The y range of a rate panel: the plotted rates with ``margin`` either side.
+
+    Within [-0.02, 1.02], so that a run whose collisions stay near 4 % is not drawn flat on a
+    0-1 axis. No finite value: the whole [-0.02, 1.02].
+    """
     finite = np.asarray(values, dtype=float)
     finite = finite[np.isfinite(finite)]
     if finite.size == 0:
