@@ -310,6 +310,41 @@ def test_ppo_shares_the_trunk_and_uses_spec_optimizer(tmp_path):
     assert changed
 
 
+def test_a_critic_warm_up_holds_the_actor_then_lets_it_learn(tmp_path):
+    from crowdbench.training.train import CHECKPOINT, train
+
+    first = tmp_path / "first"
+    train(_tiny_config(tmp_path), first)
+    source = torch.load(first / CHECKPOINT, weights_only=True)
+    warm = tmp_path / "warm"  # 4 envs x 8 steps an iteration: two held, then two free
+    config = _tiny_config(
+        tmp_path, total_steps=128, critic_warmup_steps=64, snapshot_steps=64,
+        init_from=str(first / CHECKPOINT),
+    )  # fmt: skip
+    train(config, warm)
+    held = torch.load(warm / "checkpoints" / "step_64.pt", weights_only=True)
+    free = torch.load(warm / CHECKPOINT, weights_only=True)
+    for key, value in source["actor_state_dict"].items():  # trunk, action head, std
+        assert torch.equal(held["actor_state_dict"][key], value), key
+    moved = [k for k, v in source["critic_state_dict"].items()
+             if not torch.equal(held["critic_state_dict"][k], v)]  # fmt: skip
+    assert moved  # the critic's head learned while the actor was held
+    assert any(
+        not torch.equal(free["actor_state_dict"][k], v) for k, v in held["actor_state_dict"].items()
+    )  # and the actor learns after the warm-up
+    rows = [json.loads(line) for line in (warm / "progress.jsonl").read_text().splitlines()]
+    assert [r.get("actor_held", False) for r in rows] == [True, True, False, False]
+    # a held update gives the actor's parameters back their gradients afterwards
+    from crowdbench.training.train import load_config, make_runner
+
+    runner, _ = make_runner(load_config(_tiny_config(tmp_path, total_steps=32)), None)
+    runner.alg.actor_frozen = True
+    before = {k: v.clone() for k, v in runner.alg.actor.state_dict().items()}
+    runner.learn(1)
+    assert all(torch.equal(v, before[k]) for k, v in runner.alg.actor.state_dict().items())
+    assert all(p.requires_grad for p in runner.alg.actor.parameters())
+
+
 def test_a_run_can_start_from_another_runs_weights(tmp_path):
     from crowdbench.training.train import CHECKPOINT, init_steps, train, warm_start_origin
 

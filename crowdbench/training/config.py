@@ -113,6 +113,15 @@ class TrainConfig:
         "an otherwise idle 2-core machine while the env waits",
     )
     ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
+    critic_warmup_steps: int = param(
+        0,
+        ge=0,
+        unit="env steps",
+        doc="for this many env steps of the run (a warm start's not counted) the PPO updates "
+        "train the critic's head alone, the actor (trunk, action head, std) held as it began: "
+        "a fresh critic learns a warm-started policy's values before its gradients reach the "
+        "trunk the actor reads (0: both from the first update on)",
+    )
     init_from: str | None = param(
         None,
         doc="start from the actor and critic weights of another run's training checkpoint "

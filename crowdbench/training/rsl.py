@@ -91,6 +91,7 @@ class CrowdPPO(PPO):
         """
         super().__init__(actor, critic, storage, optimizer=optimizer, **kwargs)
         self.update_threads = update_threads
+        self.actor_frozen = False  # set by the training loop during a critic warm-up
         if optimizer_cfg:
             params = list(self.optimizer.param_groups[0]["params"])  # type: ignore[has-type]
             self.optimizer = resolve_optimizer(optimizer)(  # type: ignore[operator]
@@ -102,12 +103,20 @@ class CrowdPPO(PPO):
 
         The rollout's forwards are small (one step of the envs) and run best on one thread;
         the update's mini-batches are large enough to use a second core while the env is idle.
+        With :attr:`actor_frozen` the actor's parameters (the shared trunk among them) take no
+        gradient, so the optimizer leaves them, and their state, as they are: the value loss
+        trains the critic's head alone.
         """
         rollout_threads = torch.get_num_threads()
         torch.set_num_threads(self.update_threads or rollout_threads)
+        held = [p for p in self.actor.parameters() if p.requires_grad] if self.actor_frozen else []
+        for p in held:
+            p.requires_grad_(False)
         try:
             return super().update()  # type: ignore[no-any-return]
         finally:
+            for p in held:
+                p.requires_grad_(True)
             torch.set_num_threads(rollout_threads)
 
     @staticmethod

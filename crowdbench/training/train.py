@@ -16,7 +16,8 @@ A run folder ``OUT`` holds:
   that is set;
 * ``progress.jsonl``: one JSON line per PPO iteration (steps, wall time, mean return,
   success / collision / timeout rates of the episodes finished in the iteration, reward terms,
-  losses, action std (m/s) and the learning rate the update ended at), read by
+  losses, action std (m/s), the learning rate the update ended at, and ``actor_held: true``
+  for an update of a critic warm-up, ``critic_warmup_steps``), read by
   :func:`crowdbench.training.curves.plot_training`;
 * ``tb/``: rsl-rl's TensorBoard logs;
 * at the end, ``NAME.pt`` (the policy as a state dict, loadable with
@@ -138,6 +139,8 @@ class ProgressLog:
         row.update({f"loss/{k}": float(v) for k, v in stats["loss"].items()})
         row["action_std"] = stats["action_std"]
         row["learning_rate"] = float(runner.alg.optimizer.param_groups[0]["lr"])
+        if getattr(runner.alg, "actor_frozen", False):  # a critic warm-up's update
+            row["actor_held"] = True
         row["fps"] = round(
             env.num_envs
             * runner.cfg["num_steps_per_env"]
@@ -240,9 +243,18 @@ def train(
     else:  # and starts (a warm start too) from the config's
         set_learning_rate(runner, cfg.ppo.learning_rate)
 
+    def hold_actor(r: CrowdRunner) -> None:
+        """Hold the actor in the next update while the run is in its critic warm-up."""
+        r.alg.actor_frozen = r.env_steps < cfg.critic_warmup_steps  # type: ignore[attr-defined]
+
+    hold_actor(runner)
+    if runner.alg.actor_frozen:  # type: ignore[attr-defined]
+        print(f"critic warm-up: the actor is held until {cfg.critic_warmup_steps} steps")
+
     def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
         nonlocal last_save, snapshots_done
         log.write(r, env, stats)
+        hold_actor(r)
         if fixed:  # the next one's; an adaptive schedule sets its own in each update
             set_learning_rate(r, learning_rate_at(ppo, r.env_steps + offset))
         if time.monotonic() - last_save >= cfg.checkpoint_minutes * 60:
