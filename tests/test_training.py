@@ -445,6 +445,12 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
     logged = [json.loads(line) for line in (tmp_path / "run" / "evaluations.jsonl").open()]
     assert logged[-1]["state"] == "tiny_low.pt" and logged[-1]["episodes"] == 2
     assert logged[-1]["F"] == logged[-2]["F"]  # the same policy as last.pt, the same episodes
+    parts = ("F_saf", "F_suc", "F_comf", "F_traj", "F_effic")  # and what F is made of
+    weights = (0.40, 0.25, 0.15, 0.12, 0.08)  # SPEC 4's
+    line = logged[-1]
+    assert line["M_dr"] >= 0 and (line["M_md"] >= 0 or math.isnan(line["M_md"]))
+    assert all(0 <= line[k] <= 1 for k in parts)  # never nan: scoring's rules for the undefined
+    assert sum(w * line[k] for w, k in zip(weights, parts, strict=True)) == pytest.approx(line["F"])
 
     # --seeds: a line per seed, then the mean of the seeds' F (a board's arithmetic) and the
     # pooled episodes' F; each seed logged apart, the first seed's as the one-seed run's

@@ -8,7 +8,8 @@ as a leaderboard run); one line per state: steps, success, collision and timeout
 the curvature discontinuity ratio ``M_cdr`` and the composite ``F`` of these episodes.
 
 Each line is also appended to ``RUN/evaluations.jsonl`` (state, steps, seed, the protocol's
-seeds (first, last), episodes, rates, ``M_cdr``, ``F``), which ``training/resume.py keep``
+seeds (first, last), episodes, rates, ``M_cdr``, ``F``, and what ``F`` is made of: ``M_dr``,
+``M_md`` and the five parts ``F_saf`` ... ``F_effic``), which ``training/resume.py keep``
 keeps with the run: a run that spans sessions keeps only the snapshots it may still export
 (``keep --snapshot``), so the scores of the others are what the choice is made on.
 ``--skip-scored`` skips the states already in it for the same seed and episode count
@@ -207,7 +208,8 @@ def main() -> None:
         per_seed = []
         for seed, records in sorted(by_seed.items()):
             metrics = compute_metrics(records)
-            f = score(metrics, tau_S=suite.scoring.tau_S)["F"]
+            scores = score(metrics, tau_S=suite.scoring.tau_S)
+            f = scores["F"]
             per_seed.append(f)
             shown = label if args.seeds == 1 else f"{label} (seed {seed})"
             print(f"{_rates(shown, steps, metrics)} {f:>6.3f}", flush=True)
@@ -222,6 +224,10 @@ def main() -> None:
                 "timeout": metrics["M_tr"],
                 "M_cdr": metrics["M_cdr"],
                 "F": f,
+                # what F is made of: the comfort metrics and the five parts (SPEC 3-4)
+                "M_dr": metrics["M_dr"],
+                "M_md": metrics["M_md"],
+                **{k: v for k, v in scores.items() if k != "F"},
             }
             with open(run / EVALUATIONS, "a") as out:
                 out.write(json.dumps(row) + "\n")
