@@ -75,8 +75,8 @@ def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
     every snapshot on seed 500 and the finalists again on 10 x 500 episodes of seeds 504-513,
     say (``evaluate_snapshots.py --seeds``, whose lines name their ``seeds``, first and last;
     a line without is its one seed). Each is one line per steps, in step order; a protocol
-    of several seeds has each state's rates and ``F`` averaged over its seeds, as a board
-    averages them, with ``seed`` its first. Left out: lines without steps (an exported policy
+    of several seeds has each state's rates, metrics and scores (:data:`AVERAGED_KEYS`)
+    averaged over its seeds, as a board averages them, with ``seed`` its first. Left out: lines without steps (an exported policy
     with no JSON), and an exported policy (``--policy``) that is not one of the run's own
     states (a ``step_<steps>.pt`` or ``last.pt`` at its steps): the start of a warm start, for
     instance, whose steps are another run's. Ties go to the protocol of more episodes.
@@ -99,7 +99,9 @@ def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
         for steps in sorted(by_steps):
             per_seed = list(by_steps[steps].values())
             line = {**per_seed[0], "seed": seeds[0], "seeds": list(seeds), "episodes": episodes}
-            for key in ("success", "collision", "timeout", "M_cdr", "F"):
+            for key in AVERAGED_KEYS:
+                if key not in line:
+                    continue  # a line written before evaluate_snapshots kept it
                 values = [r[key] for r in per_seed if r.get(key) is not None]
                 line[key] = float(np.mean(values)) if values else None
             lines.append(line)
@@ -109,6 +111,12 @@ def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
     return [lines for _, _, lines in out]
 
 
+# what a several-seed protocol's line averages over its seeds: every rate, metric and score
+# evaluate_snapshots writes (the comfort metrics and F's parts since they were kept), so that
+# none is one seed's beside the others' mean
+AVERAGED_KEYS = ("success", "collision", "timeout", "M_cdr", "F", "M_dr", "M_md") + tuple(
+    f"F_{part}" for part in ("saf", "suc", "comf", "traj", "effic")
+)
 _OWN_STATE = re.compile(r"step_\d+\.pt|last\.pt")  # a run's own training states
 
 
@@ -213,10 +221,11 @@ def plot_training(
     fig.suptitle(f"{name}: training curves (means over ~{SMOOTH_EPISODES} episodes)")
     # One legend under the panels, from the panel that draws every kind of line: inside a
     # panel it covered the rates.
-    handles, labels = axes[-1].get_legend_handles_labels()
-    if mark_steps is not None or protocols:
+    legend = mark_steps is not None or bool(protocols)
+    if legend:
+        handles, labels = axes[-1].get_legend_handles_labels()
         fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 4), fontsize=8)
-    fig.tight_layout(rect=(0, 0.09 if mark_steps is not None or protocols else 0, 1, 1))
+    fig.tight_layout(rect=(0, 0.09 if legend else 0, 1, 1))
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
