@@ -76,8 +76,9 @@ def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
     say (``evaluate_snapshots.py --seeds``, whose lines name their ``seeds``, first and last;
     a line without is its one seed). Each is one line per steps, in step order; a protocol
     of several seeds has each state's rates, metrics and scores (:data:`AVERAGED_KEYS`)
-    averaged over its seeds, as a board averages them, with ``seed`` its first. Left out: lines without steps (an exported policy
-    with no JSON), and an exported policy (``--policy``) that is not one of the run's own
+    averaged over its seeds, as a board averages them, with ``seed`` its first. Left out:
+    lines without steps (an exported policy with no JSON), and an exported policy
+    (``--policy``) that is not one of the run's own
     states (a ``step_<steps>.pt`` or ``last.pt`` at its steps): the start of a warm start, for
     instance, whose steps are another run's. Ties go to the protocol of more episodes.
     """
