@@ -8,7 +8,10 @@
 # needs a run trained with it from the start, as the shipped ones were. SPEC 5 asks both
 # learned baselines to share one base reward: if this run beats intention_gru_high, the
 # _Traj run forks from its 5e6 snapshot as intention_gru_traj_high.yaml did, and the brief's
-# reward is changed with the measured reason. Resumable across sessions (training/resume.py).
+# reward is changed with the measured reason.
+# Result: at 1e7 steps, 66.1 % / 25.1 % on held-out seeds 502-503, F 0.324 against the shipped
+# intention_gru_high.pt's 0.471: not adopted (planners/checkpoints/README.md, "Run: the 0.5 m
+# zone from scratch").
 # Launch: crowdbench train training/probes/disc05_high.yaml --out runs/probes/disc05_high
 name: probe_disc05_high
 planner: intention_gru

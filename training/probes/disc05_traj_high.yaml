@@ -5,8 +5,11 @@
 # against 0.681 on high_density) mostly on safety and comfort, and the 0.5 m zone measurably
 # helped a fine-tune of it (traj_high_discomfort05.yaml against its control); this is the
 # pair's test on runs trained with the zone, as the shipped ones were with theirs.
+# Result: its best snapshot (+5e6) 79.3 % / 19.3 % on held-out seeds 502-503, F 0.366 against
+# the shipped intention_gru_traj_high.pt's 0.455: not adopted (planners/checkpoints/README.md,
+# "Run: the 0.5 m zone from scratch").
 # Launch: crowdbench train training/probes/disc05_traj_high.yaml --out runs/probes/disc05_traj_high
-# once disc05_high has passed 5e6 steps. Resumable across sessions (training/resume.py).
+# once disc05_high has passed 5e6 steps.
 name: probe_disc05_traj_high
 planner: intention_gru_traj
 scenario: high_density
