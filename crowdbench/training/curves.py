@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -14,6 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
+
+from crowdbench.scoring import Weights  # noqa: E402
 
 SMOOTH_EPISODES = 500  # curves are means over about this many training episodes
 
@@ -114,10 +117,9 @@ def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
 
 # what a several-seed protocol's line averages over its seeds: every rate, metric and score
 # evaluate_snapshots writes (the comfort metrics and F's parts since they were kept), so that
-# none is one seed's beside the others' mean
-AVERAGED_KEYS = ("success", "collision", "timeout", "M_cdr", "F", "M_dr", "M_md") + tuple(
-    f"F_{part}" for part in ("saf", "suc", "comf", "traj", "effic")
-)
+# none is one seed's beside the others' mean; F's parts are named by their weights
+_PARTS = tuple(f"F_{part.name}" for part in dataclasses.fields(Weights))
+AVERAGED_KEYS = ("success", "collision", "timeout", "M_cdr", "F", "M_dr", "M_md") + _PARTS
 _OWN_STATE = re.compile(r"step_\d+\.pt|last\.pt")  # a run's own training states
 
 
