@@ -482,9 +482,11 @@ def test_path_statistics_tell_a_straight_path_from_a_kinked_or_creeping_one():
     straight = {"positions": [[0.0, 0.25 * i] for i in range(9)]}  # 8 steps at 1 m/s
     kinked = {"positions": [[0.1 * (i >= 4), 0.25 * i] for i in range(9)]}  # one 0.1 m jog
     creeping = {"positions": [[0.0, 0.05 * i] for i in range(9)]}  # 0.2 m/s
-    assert path_statistics([straight], dt=0.25) == {
+    alone = path_statistics([straight], dt=0.25)
+    assert math.isnan(alone.pop("cdr_swerve")) and math.isnan(alone.pop("cdr_slow"))
+    assert alone == {
         "steps": 8.0, "speed": pytest.approx(1.0), "slow": 0.0, "penalised": 0.0,
-        "curvature_return": 0.0,
+        "curvature_return": 0.0, "swerve": 0.0,
     }  # fmt: skip
     got = path_statistics([straight, kinked, creeping], dt=0.25)
     # the jog bends two triples by k = 2 |cross| / (d01 d12 d02) each: of the kinked path's
@@ -495,6 +497,14 @@ def test_path_statistics_tell_a_straight_path_from_a_kinked_or_creeping_one():
     assert got["slow"] == pytest.approx(1 / 3) and got["penalised"] == pytest.approx(1 / 9)
     assert got["curvature_return"] == pytest.approx(-0.2 * 2 * p / 3)
     assert got["speed"] == pytest.approx((1 + (7 + math.hypot(0.4, 1)) / 8 + 0.2) / 3)
+    # the jog turns the heading by atan(0.1 / 0.25) = 21.8 deg and back: two of seven turns
+    assert got["swerve"] == pytest.approx(2 / 7 / 3)
+    assert got["cdr_swerve"] == 1.0 and got["cdr_slow"] == 0.0
+    # the same jog scaled by 0.2, at 0.2 m/s: the same turns, five times the curvature
+    creeping_kinked = {"positions": [[0.02 * (i >= 4), 0.05 * i] for i in range(9)]}
+    both = path_statistics([kinked, creeping_kinked], dt=0.25)
+    assert both["swerve"] == pytest.approx(2 / 7)
+    assert both["cdr_swerve"] == 1.0 and both["cdr_slow"] == 0.5  # two windows of four
     short = {"positions": [[0.0, 0.0], [0.0, 0.25], [0.0, 0.5]]}  # a collision at step 2
     assert path_statistics([short], dt=0.25)["penalised"] == 0.0
 

@@ -19,7 +19,8 @@ choose among them with less noise. ``--policy FILE`` (repeatable) scores an expo
 the same way, the shipped one for instance, so that a new snapshot is compared with it on the
 same episodes; its line is named by the file, its steps read from the JSON beside it.
 ``--paths`` adds a line of path statistics per state (:func:`path_statistics`): how fast and
-how straight the robot goes, which tells a policy that stops or wanders from one that rushes.
+how straight the robot goes, which tells a policy that stops or wanders from one that rushes,
+and what its ``M_cdr`` is made of (swerves of 20 degrees or more in a step, slow steps).
 ``--seeds K`` plays ``--episodes`` episodes of each of the K seeds from ``--seed`` on, prints
 a line per seed and one with the mean over seeds of each seed's ``F`` (with its standard
 deviation), the leaderboard's arithmetic, beside the ``F`` of all the episodes pooled: ``F_saf``
@@ -41,7 +42,13 @@ from pathlib import Path
 import numpy as np
 
 from crowdbench.leaderboard import RECORD_KEYS
-from crowdbench.metrics import EpisodeRecord, compute_metrics
+from crowdbench.metrics import (
+    TAU_K,
+    EpisodeRecord,
+    compute_metrics,
+    curvature_changes,
+    merge_close_points,
+)
 from crowdbench.registry import resolve
 from crowdbench.reward import curvature_change
 from crowdbench.runner import read_results, run_suite
@@ -52,6 +59,7 @@ from crowdbench.training.train import load_config, load_state, training_scenario
 
 EVALUATIONS = "evaluations.jsonl"
 SLOW = 0.3  # m/s: a step slower than this counts as slow in the path statistics
+SHARP = 20.0  # deg: a heading change this large from one step to the next is a swerve
 # the curvature term as the _Traj reward charges it (docs/definitions.md §5), whatever the
 # run's own reward: tau_c on p = 1 - exp(-|dk|) (the reward's default), and w_smooth * lam_c
 # (the published w_smooth 0.2 at lam_c 1, as the _Traj runs train)
@@ -59,16 +67,23 @@ TAU_C, W_SMOOTH_LAM_C = RewardSpec().curvature_threshold, 0.2
 
 
 def path_statistics(rows: list[dict], dt: float) -> dict[str, float]:
-    """How the robot moved in these episodes (results rows with ``positions``), episode means.
+    """How the robot moved in these episodes (results rows with ``positions``).
 
-    ``steps``: steps an episode; ``speed``: mean speed (m/s); ``slow``: share of steps below
-    :data:`SLOW`; ``penalised``: share of four-point windows whose ``p = 1 - exp(-|dk|)``
-    passes ``tau_c`` = 0.5; ``curvature_return``: what the _Traj reward's curvature term
-    (``w_smooth`` 0.2, ``lam_c`` 1) charges an episode.
+    Episode means: ``steps``: steps an episode; ``speed``: mean speed (m/s); ``slow``: share
+    of steps below :data:`SLOW`; ``penalised``: share of four-point windows whose
+    ``p = 1 - exp(-|dk|)`` passes ``tau_c`` = 0.5; ``curvature_return``: what the _Traj
+    reward's curvature term (``w_smooth`` 0.2, ``lam_c`` 1) charges an episode; ``swerve``:
+    share of turns (heading changes from one step to the next, on the points ``M_cdr`` merges)
+    of at least :data:`SHARP` degrees.
+
+    Over every episode's windows together, where ``M_cdr`` comes from: ``cdr_swerve`` and
+    ``cdr_slow``: the shares of the discontinuous windows (``dk >= tau_k``, the scorer's
+    threshold) that hold a swerve, and whose mean speed is below :data:`SLOW` (``nan`` when no
+    window is discontinuous).
     """
-    stats: dict[str, list[float]] = {
-        k: [] for k in ("steps", "speed", "slow", "penalised", "curvature_return")
-    }
+    keys = ("steps", "speed", "slow", "penalised", "curvature_return", "swerve")
+    stats: dict[str, list[float]] = {k: [] for k in keys}
+    discontinuous = swerving = slow = 0
     for row in rows:
         positions = np.asarray(row["positions"], dtype=float)
         speeds = np.linalg.norm(np.diff(positions, axis=0), axis=1) / dt
@@ -81,7 +96,23 @@ def path_statistics(rows: list[dict], dt: float) -> dict[str, float]:
             p = 1.0 - np.exp(-curvature_change(windows))
         stats["penalised"].append(float((p > TAU_C).mean()) if len(p) else 0.0)
         stats["curvature_return"].append(-W_SMOOTH_LAM_C * float(p[p > TAU_C].sum()))
-    return {k: float(np.mean(v)) if v else float("nan") for k, v in stats.items()}
+        merged = merge_close_points(positions)
+        legs = np.diff(merged, axis=0)
+        heading = np.arctan2(legs[:, 1], legs[:, 0])
+        turn = np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi))
+        stats["swerve"].append(float((turn >= SHARP).mean()) if len(turn) else 0.0)
+        hit = curvature_changes(merged) >= TAU_K  # window i: points i..i+3, turns i, i+1
+        if hit.any():
+            sharp = turn >= SHARP
+            leg_speed = np.hypot(legs[:, 0], legs[:, 1]) / dt
+            window_speed = (leg_speed[:-2] + leg_speed[1:-1] + leg_speed[2:]) / 3.0
+            discontinuous += int(hit.sum())
+            swerving += int((hit & (sharp[:-1] | sharp[1:])).sum())
+            slow += int((hit & (window_speed < SLOW)).sum())
+    out = {k: float(np.mean(v)) if v else float("nan") for k, v in stats.items()}
+    out["cdr_swerve"] = swerving / discontinuous if discontinuous else float("nan")
+    out["cdr_slow"] = slow / discontinuous if discontinuous else float("nan")
+    return out
 
 
 def scored(run: Path, seed: int, episodes: int) -> set[tuple[str, int]]:
@@ -244,7 +275,9 @@ def main() -> None:
             print(
                 f"{'':<22} {paths['steps']:.1f} steps/episode, {paths['speed']:.2f} m/s, "
                 f"{paths['slow']:.1%} of steps below {SLOW} m/s, {paths['penalised']:.1%} of "
-                f"windows penalised, curvature term {paths['curvature_return']:.2f}/episode",
+                f"windows penalised, curvature term {paths['curvature_return']:.2f}/episode; "
+                f"{paths['swerve']:.1%} of turns >= {SHARP:g} deg; of the M_cdr windows "
+                f"{paths['cdr_swerve']:.1%} hold one, {paths['cdr_slow']:.1%} are slow",
                 flush=True,
             )
 
