@@ -17,6 +17,8 @@ import typing
 from collections.abc import Mapping
 from typing import Any, Literal, TypeVar, get_args, get_origin
 
+import yaml
+
 T = TypeVar("T")
 
 # a file name made of a value (a run name that becomes NAME.pt): no separator, no "..", no
@@ -29,6 +31,54 @@ class ConfigError(ValueError):
 
     The message reads ``SOURCE: KEY.PATH: what is wrong (what is allowed)``.
     """
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses a mapping naming a key twice.
+
+    PyYAML keeps the last of two equal keys without a word, so a suite or training config
+    that sets ``seed`` twice would run with one of the two values silently; YAML itself
+    (1.2, section 3.2.1.1) requires keys to be unique. Keys a merge (``<<``) brings in may
+    still be overridden, as YAML allows.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                repeated = key in seen
+            except TypeError:  # an unhashable key: PyYAML's own error comes next
+                break
+            if repeated:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping",
+                    node.start_mark,
+                    f"found duplicate key {key!r}",
+                    key_node.start_mark,
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+def load_yaml(text: str) -> Any:
+    """Parse YAML as ``yaml.safe_load`` does (no code is run), refusing repeated keys.
+
+    Raises:
+        yaml.YAMLError: the text is not YAML, or a mapping names a key twice; format it
+            with :func:`yaml_problem`.
+    """
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+
+
+def yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line for a YAML error: ``line N: invalid YAML: what`` (the line where it is)."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f"line {mark.line + 1}" if mark else "<parse>"
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    return f"{where}: invalid YAML: {problem}"
 
 
 def param(

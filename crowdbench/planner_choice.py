@@ -23,6 +23,8 @@ def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
         return text
     import yaml
 
+    from crowdbench.config import load_yaml
+
     name, params = text, {}
     if "=" in text:
         head, _, tail = text.partition("=")
@@ -34,8 +36,10 @@ def parse_planner(text: str | PlannerChoice | PlannerRef) -> PlannerChoice:
             key, sep, value = pair.partition("=")
             if not sep or not key.strip():
                 raise ValueError(f"planner {text!r}: bad parameter {pair!r} (expected key=value)")
+            if key.strip() in params:
+                raise ValueError(f"planner {text[:200]!r}: {key.strip()} is given twice")
             try:
-                params[key.strip()] = yaml.safe_load(value)
+                params[key.strip()] = load_yaml(value)
             except yaml.YAMLError as exc:
                 problem = getattr(exc, "problem", None) or "invalid YAML"
                 raise ValueError(f"planner {text[:200]!r}: {key.strip()}: {problem}") from None

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from crowdbench.config import ConfigError, build, param, to_dict
+from crowdbench.config import ConfigError, build, load_yaml, param, to_dict, yaml_problem
 from crowdbench.layouts import LAYOUTS, CircleCrossing, Layout
 from crowdbench.placement import PLACEMENT_TRIES
 from crowdbench.resources import shipped_suites  # the suites, found through importlib.resources
@@ -327,7 +327,7 @@ def _check_planners(spec: Scenario, source: str) -> None:
 
 
 def load(path: str | Path) -> Scenario:
-    """Read and validate a suite YAML file (``yaml.safe_load``: no code is ever executed)."""
+    """Read and validate a suite YAML file (safe YAML: no code is ever executed; no key twice)."""
     path = Path(path)
     try:
         text = path.read_bytes().decode("utf-8")
@@ -338,12 +338,9 @@ def load(path: str | Path) -> Scenario:
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "<parse>"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}: {where}: invalid YAML: {problem}") from None
+        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
     return from_dict(data, str(path))
 
 

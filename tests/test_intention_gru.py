@@ -12,6 +12,7 @@ from conftest import TINY_MODEL as TINY
 from rsl_rl.utils import split_and_pad_trajectories
 from tensordict import TensorDict
 
+from crowdbench.config import ConfigError
 from crowdbench.registry import make_planner
 from planners.intention_gru import IntentionGRU, IntentionGRUTraj
 from planners.intention_gru.model import (
@@ -57,6 +58,12 @@ def test_unknown_model_key_names_the_key(tmp_path):
     bad = tmp_path / "m.yaml"
     bad.write_text("name: x\nattn_width: 3\n")
     with pytest.raises(ValueError, match="attn_width"):
+        load_model_config(bad)
+    bad.write_text("name: x\nattn_dim: 32\nattn_dim: 64\n")
+    with pytest.raises(ConfigError, match="line 3: invalid YAML: found duplicate key 'attn_dim'"):
+        load_model_config(bad)
+    bad.write_text("name: [x\n")
+    with pytest.raises(ConfigError, match="m.yaml: line .*: invalid YAML"):
         load_model_config(bad)
 
 

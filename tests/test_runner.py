@@ -148,9 +148,11 @@ def test_parse_planner_strings():
     assert c.name == "orca" and c.params == {"time_horizon": 2.0, "max_neighbors": 5}
     assert c.label == "orca(max_neighbors=5,time_horizon=2.0)"
     assert parse_planner("planners.orca:ORCA").name == "planners.orca:ORCA"
-    with pytest.raises(ValueError):
-        parse_planner("orca:time_horizon")  # treated as a class path, no '='
+    assert parse_planner("orca:time_horizon").name == "orca:time_horizon"  # a class path
+    with pytest.raises(ValueError, match="expected key=value"):
         parse_planner("orca:=3")
+    with pytest.raises(ValueError, match="time_horizon is given twice"):
+        parse_planner("orca:time_horizon=2,time_horizon=3")
 
 
 def test_the_same_results_file_cannot_be_written_twice_at_once(tmp_path):

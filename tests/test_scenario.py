@@ -37,6 +37,8 @@ BAD = {
         ["layout.type", "circle_crossing", "spiral"],
     ),
     "bad_syntax": (GOOD + "world: {dt: [0.25\n", ["line", "invalid YAML"]),
+    "key_twice": (GOOD + "humans: {count: 6}\n", ["line 4", "duplicate key 'humans'"]),
+    "nested_key_twice": (GOOD + "world: {dt: 0.1, dt: 0.2}\n", ["line 4", "duplicate key 'dt'"]),
     "top_is_list": ("- name: t\n", ["<top>", "mapping"]),
     "nan_value": (GOOD + "world: {dt: .nan}\n", ["world.dt", "finite"]),
     "nested_unknown": (GOOD + "world: {dtt: 0.1}\n", ["world.dtt", "allowed: collision_check, dt"]),

@@ -170,6 +170,17 @@ def test_unknown_training_key_is_an_error(tmp_path):
         load_config(_tiny_config(tmp_path, ppo={"lr": 0.1}))
 
 
+def test_a_key_given_twice_is_an_error_not_the_last_one_silently(tmp_path):
+    from crowdbench.training.train import load_config
+
+    path = Path(_tiny_config(tmp_path))
+    path.write_text(path.read_text() + "seed: 7\nseed: 8\n")  # _tiny_config has no seed
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    line = len(path.read_text().splitlines())
+    assert str(info.value) == f"{path}: line {line}: invalid YAML: found duplicate key 'seed'"
+
+
 def test_a_run_name_must_be_a_plain_file_name(tmp_path):
     from crowdbench.training.train import load_config
 

@@ -13,7 +13,15 @@ from typing import Any, Literal
 
 import yaml
 
-from crowdbench.config import FILE_NAME, ConfigError, build, param, to_dict
+from crowdbench.config import (
+    FILE_NAME,
+    ConfigError,
+    build,
+    load_yaml,
+    param,
+    to_dict,
+    yaml_problem,
+)
 from crowdbench.scenario import Scenario, resolve_scenario
 from crowdbench.training.learner import learner_of
 
@@ -135,11 +143,11 @@ def load_config(path: str | Path) -> TrainConfig:
     """Read and validate a training config YAML."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such training config") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML: {exc}") from None
+        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
     return build(TrainConfig, data, str(path))
 
 

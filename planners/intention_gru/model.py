@@ -52,7 +52,7 @@ import torch
 import yaml
 from torch import nn
 
-from crowdbench.config import ConfigError, build, param, to_dict
+from crowdbench.config import ConfigError, build, load_yaml, param, to_dict, yaml_problem
 
 ROBOT_FEATURES = 9
 """Length of the robot node: see :func:`robot_features`."""
@@ -109,9 +109,11 @@ def load_model_config(model: str | Path | Mapping[str, Any] | ModelConfig) -> Mo
             raise ConfigError(f"{model}: no such model size (shipped: {', '.join(names)})")
         path = shipped
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such model config") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
     return build(ModelConfig, data, str(path))
 
 
