@@ -8,6 +8,13 @@ CrowdSim's, with the difference and its 95 % interval.
 
     python bench/fidelity.py                      # 10 seeds x 500 episodes, four rows
     python bench/fidelity.py --seeds 1 --episodes 100 --workers 2
+    python bench/fidelity.py --contacts           # and how the collisions came about
+
+``--contacts`` plays every collision with a human again with the whole crowd
+(:mod:`crowdbench.contacts`) and prints, under each row, how those collisions came about: how
+many came within a second of the flow placing the human (CrowdSim rejects a placement near
+the robot's current position; crowdbench near its start and goal only, docs/definitions.md
+section 2), and of the others who closed the gap and from where.
 
 The episodes are played by the suite runner into ``--out`` (resumable); episode ``k`` of seed
 ``s`` is the suite's, so the random-start rows are the leaderboard's ``orca`` rows.
@@ -23,9 +30,11 @@ import os
 import sys
 import time
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from crowdbench.contacts import collision_contacts, contact_statistics, describe
+from crowdbench.results import ResultRecord
 from crowdbench.runner import parse_planner, read_results, run_suite
 from crowdbench.scenario import Scenario, resolve_scenario
 
@@ -74,14 +83,30 @@ def measure(
     path = run_suite(
         scenario, [planner], out, seeds=seeds, episodes=episodes, workers=workers, progress=progress
     )
-    label = parse_planner(planner).label
     first = scenario.protocol.first_seed
     counts: dict[int, Counter[str]] = {s: Counter() for s in range(first, first + seeds)}
+    keep = in_protocol(scenario, seeds, episodes, planner)
     for record in read_results(path):
-        if record["planner"] == label and record["seed"] in counts:
-            if record["episode"] < episodes:
-                counts[record["seed"]][record["outcome"]] += 1
+        if keep(record):
+            counts[record["seed"]][record["outcome"]] += 1
     return counts
+
+
+def in_protocol(
+    scenario: Scenario, seeds: int, episodes: int, planner: str = "orca"
+) -> Callable[[ResultRecord], bool]:
+    """Whether a results record is one of ``planner``'s ``seeds`` x ``episodes`` of the suite."""
+    label = parse_planner(planner).label
+    first = scenario.protocol.first_seed
+
+    def keep(record: ResultRecord) -> bool:
+        return (
+            record["planner"] == label
+            and first <= record["seed"] < first + seeds
+            and record["episode"] < episodes
+        )
+
+    return keep
 
 
 def rates(counts: dict[int, Counter[str]]) -> dict[str, float]:
@@ -115,6 +140,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--out", default="runs/fidelity", help="results folder (a rerun resumes; runs/fidelity)"
     )
+    parser.add_argument(
+        "--contacts",
+        action="store_true",
+        help="also replay each collision with a human and say how it came about",
+    )
     parser.add_argument("--json", help="also write the table to this JSON file")
     args = parser.parse_args(argv)
     rows = []
@@ -147,7 +177,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{d_c:+6.1f} +-{ci_c:4.1f}  {ours['timeout']:7.1f} {wall:5.0f}",
             flush=True,
         )
-        rows.append({"suite": suite, "start": start, "episodes": n, "ours": ours, "crowdsim": ref})
+        row = {"suite": suite, "start": start, "episodes": n, "ours": ours, "crowdsim": ref}
+        if args.contacts:
+            keep = in_protocol(scenario, args.seeds, args.episodes)
+            contacts, differed = collision_contacts([out], keep=keep)
+            stats = contact_statistics(contacts)
+            left = f"; {differed} replays did not follow their record" if differed else ""
+            print(f"  {describe(stats)}{left}", flush=True)
+            row["contacts"] = stats
+        rows.append(row)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)

@@ -3,9 +3,9 @@
 ``crowdbench run SUITE.yaml --planner orca --out runs/x``, ``crowdbench leaderboard runs/x
 --out leaderboards/x``, ``crowdbench planners``, ``crowdbench scenarios [list|validate]``,
 ``crowdbench verify``, ``crowdbench train CONFIG.yaml``, ``crowdbench export``, ``crowdbench
-render`` and ``crowdbench plot-training``: each is a module ``crowdbench/cli_NAME.py`` with
-``add_parser(sub)`` and ``run(args)``. A user error (bad flag, bad file, unknown planner) ends
-in one line on stderr and exit code 2, never in a traceback.
+render``, ``crowdbench collisions`` and ``crowdbench plot-training``: each is a module
+``crowdbench/cli_NAME.py`` with ``add_parser(sub)`` and ``run(args)``. A user error (bad flag,
+bad file, unknown planner) ends in one line on stderr and exit code 2, never in a traceback.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from typing import Any, NoReturn, Protocol
 
 from crowdbench import (
+    cli_collisions,
     cli_export,
     cli_leaderboard,
     cli_planners,
@@ -59,6 +60,7 @@ COMMANDS: dict[str, Command] = {  # in the order --help lists them
     "train": cli_train,
     "export": cli_export,
     "render": cli_render,
+    "collisions": cli_collisions,
     "plot-training": cli_plot_training,
 }
 

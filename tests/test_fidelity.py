@@ -51,3 +51,12 @@ def test_the_table_compares_what_it_says():
     assert set(fid.CROWDSIM) == {
         (s, start) for s in ("low_density", "high_density") for start in ("random", "fixed")
     }
+
+
+def test_the_protocol_filter_keeps_the_rows_episodes_only():
+    fid = _fidelity()
+    keep = fid.in_protocol(resolve_scenario("high_density"), seeds=2, episodes=3)
+    assert keep({"planner": "orca", "seed": 1, "episode": 2})
+    assert not keep({"planner": "orca", "seed": 2, "episode": 0})  # seeds 0 and 1 only
+    assert not keep({"planner": "orca", "seed": 0, "episode": 3})  # episodes 0-2
+    assert not keep({"planner": "linear", "seed": 0, "episode": 0})

@@ -21,6 +21,10 @@ same episodes; its line is named by the file, its steps read from the JSON besid
 ``--paths`` adds a line of path statistics per state (:func:`path_statistics`): how fast and
 how straight the robot goes, which tells a policy that stops or wanders from one that rushes,
 and what its ``M_cdr`` is made of (swerves of 20 degrees or more in a step, slow steps).
+``--collisions`` adds a line per state on how its collisions with humans came about
+(:mod:`crowdbench.contacts`): each collision episode is played again with the whole crowd,
+and its last step tells who closed the gap, how fast the robot went, where the human stood
+from the robot's heading, and whether the flow had just placed the human there.
 ``--seeds K`` plays ``--episodes`` episodes of each of the K seeds from ``--seed`` on, prints
 a line per seed and one with the mean over seeds of each seed's ``F`` (with its standard
 deviation), the leaderboard's arithmetic, beside the ``F`` of all the episodes pooled: ``F_saf``
@@ -41,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from crowdbench.contacts import collision_contacts, contact_statistics, describe
 from crowdbench.leaderboard import RECORD_KEYS
 from crowdbench.metrics import (
     TAU_K,
@@ -178,6 +183,11 @@ def main() -> None:
         help="also print each state's path statistics (speed, slow steps, curvature term)",
     )
     parser.add_argument(
+        "--collisions",
+        action="store_true",
+        help="also print how each state's collisions with humans came about (replays them)",
+    )
+    parser.add_argument(
         "--policy",
         action="append",
         default=[],
@@ -280,6 +290,11 @@ def main() -> None:
                 f"{paths['cdr_swerve']:.1%} hold one, {paths['cdr_slow']:.1%} are slow",
                 flush=True,
             )
+        if args.collisions:
+            contacts, differed = collision_contacts([results])
+            left = f"; {differed} replays left out: they did not follow the record"
+            line = describe(contact_statistics(contacts)) + (left if differed else "")
+            print(f"{'':<22} {line}", flush=True)
 
     seen: dict[int, str] = {}  # steps -> state: last.pt is often the final snapshot again
     with tempfile.TemporaryDirectory() as tmp:
