@@ -12,9 +12,9 @@ CrowdSim's, with the difference and its 95 % interval.
 
 ``--contacts`` plays every collision with a human again with the whole crowd
 (:mod:`crowdbench.contacts`) and prints, under each row, how those collisions came about: how
-many came within a second of the flow placing the human (CrowdSim rejects a placement near
-the robot's current position; crowdbench near its start and goal only, docs/definitions.md
-section 2), and of the others who closed the gap and from where.
+many came within a second of the flow placing the human (docs/definitions.md section 2: the
+suites keep a placement clear of the robot's start and goal, CrowdSim also of where the robot
+is), and of the others who closed the gap and from where.
 
 The episodes are played by the suite runner into ``--out`` (resumable); episode ``k`` of seed
 ``s`` is the suite's, so the random-start rows are the leaderboard's ``orca`` rows.
@@ -30,11 +30,11 @@ import os
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from crowdbench.contacts import collision_contacts, contact_statistics, describe
-from crowdbench.results import ResultRecord
+from crowdbench.results import in_protocol
 from crowdbench.runner import parse_planner, read_results, run_suite
 from crowdbench.scenario import Scenario, resolve_scenario
 
@@ -85,28 +85,11 @@ def measure(
     )
     first = scenario.protocol.first_seed
     counts: dict[int, Counter[str]] = {s: Counter() for s in range(first, first + seeds)}
-    keep = in_protocol(scenario, seeds, episodes, planner)
+    keep = in_protocol(first, seeds, episodes, parse_planner(planner).label)
     for record in read_results(path):
         if keep(record):
             counts[record["seed"]][record["outcome"]] += 1
     return counts
-
-
-def in_protocol(
-    scenario: Scenario, seeds: int, episodes: int, planner: str = "orca"
-) -> Callable[[ResultRecord], bool]:
-    """Whether a results record is one of ``planner``'s ``seeds`` x ``episodes`` of the suite."""
-    label = parse_planner(planner).label
-    first = scenario.protocol.first_seed
-
-    def keep(record: ResultRecord) -> bool:
-        return (
-            record["planner"] == label
-            and first <= record["seed"] < first + seeds
-            and record["episode"] < episodes
-        )
-
-    return keep
 
 
 def rates(counts: dict[int, Counter[str]]) -> dict[str, float]:
@@ -179,7 +162,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         row = {"suite": suite, "start": start, "episodes": n, "ours": ours, "crowdsim": ref}
         if args.contacts:
-            keep = in_protocol(scenario, args.seeds, args.episodes)
+            first = scenario.protocol.first_seed
+            keep = in_protocol(first, args.seeds, args.episodes, parse_planner("orca").label)
             contacts, differed = collision_contacts([out], keep=keep)
             stats = contact_statistics(contacts)
             left = f"; {differed} replays did not follow their record" if differed else ""

@@ -29,7 +29,7 @@ import numpy as np
 
 from crowdbench.batch_state import BatchState
 from crowdbench.events import BatchStep, batch_reward_terms, step_events
-from crowdbench.flow import apply_flow, crowd_of, robot_ends
+from crowdbench.flow import apply_flow, crowd_of, robot_ends, with_robots
 from crowdbench.groups import call_planner
 from crowdbench.kinematics import clip_speed, unicycle_motion
 from crowdbench.observation import observe_worlds, take
@@ -300,5 +300,7 @@ class CrowdBatch:
             return
         ends, rng, world = self.robot_ends[b], self.flow_rngs[b], self.worlds[b]
         assert ends is not None and rng is not None
+        if sc.scenario.flow.clear_of == "robots":
+            ends = with_robots(ends, world, st.radii[b], sc.n_robots)
         crowd = crowd_of(world, st.goals[b], st.radii[b], st.v_max[b], ends, sc.n_robots)
         apply_flow(sc.scenario, switch, rng, crowd, world, st.goals[b], st.headings[b], arrived)

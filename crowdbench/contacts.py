@@ -4,10 +4,11 @@ A results record keeps the robot's path alone. :func:`collision_contacts` plays 
 collision episode again with the whole crowd (:func:`crowdbench.replay.replay`, exact: the
 simulation is deterministic) and :func:`contact` reads the collision step: who closed the
 gap, how fast the robot went, where the human stood from the robot's heading, and whether
-the human had just been placed there by the crowd's flow (a respawn, which keeps clear of
-the robot's start and goal only: docs/definitions.md §2). :func:`contact_statistics` sums
-them up. ``training/evaluate_snapshots.py --collisions`` and ``bench/fidelity.py
---contacts`` print them.
+the human had just been placed there by the crowd's flow (a respawn, which the suites keep
+clear of the robot's start and goal but not of where it is, ``flow.clear_of: ends``:
+docs/definitions.md §2). :func:`contact_statistics` sums them up; ``crowdbench collisions``,
+``training/evaluate_snapshots.py --collisions`` and ``bench/fidelity.py --contacts`` print
+them.
 """
 
 from __future__ import annotations
@@ -96,8 +97,7 @@ def contact_statistics(contacts: list[dict[str, float]]) -> dict[str, float]:
     """Over the collision episodes' :func:`contact` records, how the collisions came about.
 
     ``contacts``: how many; ``placed``: share with a human placed within :data:`FRESH` steps
-    before the collision step (a respawn the robot could hardly have seen coming; the flow
-    places humans clear of the robot's start and goal only, docs/definitions.md §2); of the
+    before the collision step (a respawn the robot could hardly have seen coming); of the
     others (every share below is of them): ``robot_driven``: share where the robot put more
     speed into closing the gap than the human did; ``robot_speed``: the robot's mean speed
     (m/s); ``robot_slow``: share with the robot below :data:`SLOW`; ``ahead`` and ``behind``:

@@ -28,6 +28,23 @@ def robot_ends(episode: Episode, n_robots: int) -> tuple[np.ndarray, np.ndarray]
     )
 
 
+def with_robots(
+    ends: tuple[np.ndarray, np.ndarray], world: World, radii: np.ndarray, n_robots: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``ends`` and every robot still in the world where it is now, with its radius.
+
+    The points the flow keeps clear of under ``flow.clear_of: robots`` (CrowdSim's rule:
+    ``generate_circle_crossing_human`` and ``update_human_goals_randomly`` in its
+    ``crowd_sim.py`` reject a draw within ``r_human + r_robot + discomfort_dist`` of the
+    robot's current position as of its goal). ``radii``: the world's ``(A,)`` radii (m).
+    """
+    here = np.flatnonzero(world.active[:n_robots])
+    return (
+        np.concatenate([ends[0], world.positions[here]]),
+        np.concatenate([ends[1], radii[here]]),
+    )
+
+
 def crowd_of(
     world: World,
     goals: np.ndarray,

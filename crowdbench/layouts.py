@@ -45,7 +45,7 @@ class Crowd:
     goals: np.ndarray  # (H, 2) m
     radii: np.ndarray  # (H,) m
     v_pref: np.ndarray  # (H,) m/s
-    fixed: np.ndarray  # (P, 2) m: every robot's start and goal
+    fixed: np.ndarray  # (P, 2) m: robots' starts and goals, and where they are (clear_of: robots)
     fixed_r: np.ndarray  # (P,) m: their robots' radii
     walls: np.ndarray  # (S, 4) m
 

@@ -276,6 +276,24 @@ def load_manifest(folder: Path) -> dict[str, Any]:
     return known
 
 
+def in_protocol(
+    first_seed: int, seeds: int, episodes: int, planner: str | None = None
+) -> Callable[[ResultRecord], bool]:
+    """A test of whether a record is one of ``seeds`` x ``episodes`` from ``first_seed`` on.
+
+    ``planner``: only that label's records. A results file may hold more, from a longer run.
+    """
+
+    def keep(record: ResultRecord) -> bool:
+        return (
+            (planner is None or record["planner"] == planner)
+            and first_seed <= record["seed"] < first_seed + seeds
+            and record["episode"] < episodes
+        )
+
+    return keep
+
+
 def collect(
     paths: Iterable[str | Path], warn: Callable[[str], Any] | None = None
 ) -> tuple[list[ResultRecord], dict[str, Any]]:

@@ -199,6 +199,14 @@ class FlowSpec:
         "replaced by a freshly placed human (respawn: CrowdSim's holonomic rule; "
         "circle_crossing only)",
     )
+    clear_of: Literal["ends", "robots"] = param(
+        "ends",
+        doc="what new goals and freshly placed humans keep clear of besides the other humans "
+        "(by both radii and the layout's gap): the robots' starts and goals (ends: the crowd "
+        "is the same whatever a robot does, but a human may be placed on one), or those and "
+        "where the robots are at that step (robots: CrowdSim's rule; the crowd then depends "
+        "on the robot's path)",
+    )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -10,7 +11,9 @@ from conftest import with_humans
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 import crowdbench
+from crowdbench.registry import make_planner
 from crowdbench.scenario import resolve_scenario, shipped_suites
+from crowdbench.sim import CrowdSim
 
 
 @pytest.mark.parametrize("name", sorted(shipped_suites()))
@@ -104,7 +107,11 @@ def test_humans_do_not_sense_an_invisible_robot():
 
 
 def test_invisible_robot_does_not_change_the_crowd():
-    # humans' paths are the same whatever the robot does (until it collides)
+    # humans' paths are the same whatever the robot does (until it collides): the flow keeps
+    # clear of the robot's ends alone (flow.clear_of: ends, the suites'; under robots, a draw
+    # near where the robot is is drawn again: test_crowdsims_rule_places_no_human_on_a_robot)
+    assert resolve_scenario("low_density").flow.clear_of == "ends"
+
     def humans_after(action):
         env = crowdbench.parallel_env("low_density", world={"time_limit": 3.0})
         env.reset(seed=2)
@@ -113,6 +120,32 @@ def test_invisible_robot_does_not_change_the_crowd():
         return env.sim.positions[1:]
 
     np.testing.assert_array_equal(humans_after([0.0, 0.0]), humans_after([0.05, 0.0]))
+
+
+def test_crowdsims_rule_places_no_human_on_a_robot():
+    """Under CrowdSim's rule (flow.clear_of: robots) a respawned human is placed clear of
+    where the robot is, by both radii and the layout's gap; the suites' rule (``ends``: the
+    robot's start and goal alone) places one within that in these 30 ORCA episodes."""
+    base = resolve_scenario("high_density")
+    gap = base.layout.gap
+    closest = {}
+    for clear in ("ends", "robots"):
+        spec = base.replace(flow={**dataclasses.asdict(base.flow), "clear_of": clear})
+        sim = CrowdSim(spec, robot_planner=make_planner("orca"))
+        gaps = []
+        for k in range(30):
+            sim.reset(0, k)
+            before = sim.positions.copy()
+            while not sim.done:
+                sim.step(sim.planned(sim.observations()))
+                now = sim.positions
+                placed = np.flatnonzero(np.hypot(*(now[1:] - before[1:]).T) > 1.0) + 1
+                gaps += list(np.hypot(*(now[placed] - now[0]).T) - sim.radii[placed] - sim.radii[0])
+                before = now.copy()
+        assert len(gaps) > 100  # respawns happen all the time at high density
+        closest[clear] = min(gaps)
+    assert closest["robots"] >= gap - 1e-9
+    assert closest["ends"] < gap
 
 
 def test_multi_robot_episode():

@@ -7,6 +7,7 @@ import math
 import pytest
 from conftest import load_script
 
+from crowdbench.results import in_protocol
 from crowdbench.scenario import resolve_scenario
 
 
@@ -54,8 +55,7 @@ def test_the_table_compares_what_it_says():
 
 
 def test_the_protocol_filter_keeps_the_rows_episodes_only():
-    fid = _fidelity()
-    keep = fid.in_protocol(resolve_scenario("high_density"), seeds=2, episodes=3)
+    keep = in_protocol(0, seeds=2, episodes=3, planner="orca")
     assert keep({"planner": "orca", "seed": 1, "episode": 2})
     assert not keep({"planner": "orca", "seed": 2, "episode": 0})  # seeds 0 and 1 only
     assert not keep({"planner": "orca", "seed": 0, "episode": 3})  # episodes 0-2
