@@ -8,6 +8,9 @@
 # fork a second base run to start from. Judged by the deterministic policy on held-out seeds.
 # Launch: crowdbench train training/probes/base_high_seed1.yaml --out runs/probes/base_high_seed1
 # (resumable across sessions: training/resume.py keep / restore).
+# Result: the same course as seed 0 (a low at 6-7e6, a jump once the rate falls at 7e6), landing
+# lower: 76 % / 22 % at 9e6 and 82 % / 17 % at 1e7 on held-out seed 500 (F 0.298, 0.338), against
+# the shipped 9e6 policy's 89 % / 11 % (0.477). Nothing exported (planners/checkpoints/README.md).
 name: probe_base_high_seed1
 planner: intention_gru
 scenario: high_density

@@ -7,6 +7,9 @@
 # fork of the seed-1 pair that could ship beside the shipped base policy (the same reward).
 # Launch: crowdbench train training/probes/traj_high_seed1.yaml --out runs/probes/traj_high_seed1
 # once base_high_seed1 has passed 5e6 steps.
+# Result: level with the shipped run to +4e6 (82 % / 18 %, F 0.336 on held-out seed 500), then
+# fell where the shipped run jumped: 56 % / 33 % / 11 % timeouts at +5e6 (F 0.250, the shipped
+# policy 0.631 there). Nothing exported (planners/checkpoints/README.md).
 name: probe_traj_high_seed1
 planner: intention_gru_traj
 scenario: high_density
