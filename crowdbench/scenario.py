@@ -44,6 +44,12 @@ from crowdbench.specs import (
     WorldSpec,
 )
 
+UNHASHED_AT: dict[tuple[str, str], Any] = {("flow", "clear_of"): "ends"}
+"""Keys added to a suite's definition after results were made with it, at the value that plays
+the definition as it was before the key existed. :meth:`Scenario.digest` leaves such a key out
+at that value, so that adding an option does not make every earlier result (and every trained
+policy's record of its suite) look like another scene; at any other value it is hashed."""
+
 __all__ = [  # the suite, and the specs of its parts, where the rest of crowdbench finds them
     "MAX_AGENTS",
     "MAX_COORD",
@@ -133,9 +139,13 @@ class Scenario:
         """A hash of the scene's definition: results of different definitions never mix.
 
         The list of ``planners`` to test and the learning robot's ``reward`` are not part of
-        the scene, and not of the hash: neither changes what a planner meets.
+        the scene, and not of the hash: neither changes what a planner meets. Nor is a key of
+        :data:`UNHASHED_AT` at its value there.
         """
         scene = {k: v for k, v in self.to_dict().items() if k not in ("planners", "reward")}
+        for (section, key), value in UNHASHED_AT.items():
+            if scene.get(section, {}).get(key) == value:
+                scene[section] = {k: v for k, v in scene[section].items() if k != key}
         blob = json.dumps(scene, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 

@@ -183,6 +183,24 @@ def test_random_robot_ends_follow_crowdsims_rule():
     np.testing.assert_array_equal(ep.positions[0], [0.0, -4.0])
 
 
+def test_an_option_added_at_its_old_behaviour_leaves_the_digest_alone():
+    # flow.clear_of came after the suites' results and trained policies; at "ends" (the rule
+    # before it existed) a suite hashes as it did, at "robots" it is another scene
+    import hashlib
+    import json
+
+    from crowdbench.scenario import UNHASHED_AT
+
+    spec = resolve_scenario("high_density")
+    assert spec.flow.clear_of == UNHASHED_AT[("flow", "clear_of")] == "ends"
+    scene = {k: v for k, v in spec.to_dict().items() if k not in ("planners", "reward")}
+    del scene["flow"]["clear_of"]  # the definition as it was written before the key existed
+    before = hashlib.sha256(json.dumps(scene, sort_keys=True, default=str).encode()).hexdigest()
+    assert spec.digest() == before[:16]
+    robots = spec.replace(flow={**dataclasses.asdict(spec.flow), "clear_of": "robots"})
+    assert robots.digest() != spec.digest()
+
+
 def test_episode_is_a_pure_function_of_seed_and_index():
     spec = resolve_scenario("high_density")
     a, b = spec.episode(3, 17), spec.episode(3, 17)
