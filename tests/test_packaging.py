@@ -117,8 +117,17 @@ def test_precommit_guards_match_the_pins():
     config = yaml.safe_load((ROOT / ".pre-commit-config.yaml").read_text())
     hooks = {h["id"]: (repo, h) for repo in config["repos"] for h in repo["hooks"]}
     assert {"ruff-check", "ruff-format", "check-added-large-files"} <= set(hooks)
+    # the hook's ruff is in the test extra's range and of the installed ruff's minor series:
+    # ruff changes its formatting style and default rules in minor releases only, so the hook
+    # and `make lint` agree; an exact match would break at every patch release on PyPI
     ruff_repo = hooks["ruff-check"][0]
-    assert ruff_repo["rev"] == "v" + importlib.metadata.version("ruff")
+    rev = re.fullmatch(r"v(\d+)\.(\d+)\.(\d+)", ruff_repo["rev"])
+    assert rev, ruff_repo["rev"]
+    installed = importlib.metadata.version("ruff").split(".")[:2]
+    assert [rev[1], rev[2]] == installed
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    pin = next(d for d in extra["test"] if d.startswith("ruff"))
+    assert pin == f"ruff>={rev[1]}.{rev[2]},<{rev[1]}.{int(rev[2]) + 1}"
     assert hooks["check-added-large-files"][1]["args"] == [f"--maxkb={MAX_TRACKED_KB}"]
 
 
