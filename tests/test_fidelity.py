@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -60,3 +61,16 @@ def test_the_protocol_filter_keeps_the_rows_episodes_only():
     assert not keep({"planner": "orca", "seed": 2, "episode": 0})  # seeds 0 and 1 only
     assert not keep({"planner": "orca", "seed": 0, "episode": 3})  # episodes 0-2
     assert not keep({"planner": "linear", "seed": 0, "episode": 0})
+
+
+def test_the_table_runs_and_says_how_the_collisions_came_about(tmp_path, capsys):
+    fid = _fidelity()
+    table = tmp_path / "fidelity.json"
+    argv = ["--seeds", "1", "--episodes", "4", "--workers", "1", "--contacts"]
+    assert fid.main([*argv, "--out", str(tmp_path / "runs"), "--json", str(table)]) == 0
+    rows = json.loads(table.read_text())
+    assert [(r["suite"], r["start"]) for r in rows] == list(fid.CROWDSIM)
+    for row in rows:
+        collided = row["ours"]["collision"] * 4 / 100  # of the row's four episodes
+        assert row["contacts"]["contacts"] <= round(collided)  # walls are not humans
+    assert "collisions with humans" in capsys.readouterr().out

@@ -1,0 +1,31 @@
+"""bench/placement.py on a few episodes: both rules played, every row printed and written."""
+
+from __future__ import annotations
+
+import json
+
+from conftest import load_script
+
+
+def test_both_rules_are_played_for_every_planner(tmp_path, capsys):
+    bench = load_script("bench/placement.py")
+    table = tmp_path / "placement.json"
+    argv = ["--seeds", "1", "--episodes", "3", "--suite", "high_density", "--workers", "1"]
+    assert bench.main([*argv, "--out", str(tmp_path / "runs"), "--json", str(table)]) == 0
+    rows = json.loads(table.read_text())
+    assert [r["planner"] for r in rows] == [
+        "orca", "intention_gru(density=high)", "intention_gru_traj(density=high)",
+    ]  # fmt: skip
+    for row in rows:
+        for rule in ("ends", "robots"):
+            rates = row[rule]
+            assert 0 <= rates["collision"] <= 100 and 0 <= rates["F"] <= 1
+    # each rule's episodes are where the table says, under the scene it names
+    for rule in ("ends", "robots"):
+        assert (tmp_path / "runs" / f"high_density_{rule}" / "results.jsonl").stat().st_size
+    printed = capsys.readouterr().out.splitlines()
+    assert sum(line.startswith("high_density ") for line in printed) == 3
+    # the rule changes the scene's hash only away from the suites' own
+    suite = bench.resolve_scenario("high_density")
+    assert bench.with_rule(suite, "ends").digest() == suite.digest()
+    assert bench.with_rule(suite, "robots").digest() != suite.digest()
