@@ -35,39 +35,35 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from crowdbench.config import ConfigError
-    from crowdbench.contacts import collision_contacts, contact_statistics, describe, hit_a_human
+    from crowdbench.contacts import contact_statistics, describe, hit_a_human, replay_contacts
     from crowdbench.registry import only_registered
     from crowdbench.results import collect
 
-    records, _ = collect(args.results)
-    groups: dict[tuple[str, str], list[int]] = {}  # (suite, planner) -> [episodes, collisions]
+    records, manifest = collect(args.results)
+    groups: dict[tuple[str, str], list[Any]] = {}  # (suite, planner) -> its records
     for r in records:
-        if args.suite and r["suite"] not in args.suite:
-            continue
-        if args.planner and r["planner"] not in args.planner:
-            continue
-        counts = groups.setdefault((r["suite"], r["planner"]), [0, 0])
-        counts[0] += 1
-        counts[1] += hit_a_human(r)
-    for name, known in (("--suite", {s for s, _ in groups}), ("--planner", {p for _, p in groups})):
-        asked = args.suite if name == "--suite" else args.planner
+        if (not args.suite or r["suite"] in args.suite) and (
+            not args.planner or r["planner"] in args.planner
+        ):
+            groups.setdefault((r["suite"], r["planner"]), []).append(r)
+    for name, asked, known in (
+        ("--suite", args.suite, {s for s, _ in groups}),
+        ("--planner", args.planner, {p for _, p in groups}),
+    ):
         missing = sorted(set(asked) - known)
         if missing:
             raise ConfigError(f"{name} {', '.join(missing)}: not in the results")
     if not groups:
         raise ConfigError(f"{', '.join(args.results)}: no episodes")
     with only_registered(args.allow_import):
-        for (suite, planner), (episodes, hits) in sorted(groups.items()):
-
-            def mine(r: Any, suite: str = suite, planner: str = planner) -> bool:
-                return bool(r["suite"] == suite and r["planner"] == planner)
-
-            contacts, differed = collision_contacts(args.results, keep=mine, progress=True)
+        for (suite, planner), mine in sorted(groups.items()):
+            hits = sum(map(hit_a_human, mine))
+            contacts, differed = replay_contacts(mine, manifest, progress=True)
             line = (
                 describe(contact_statistics(contacts)) if contacts else "no collisions with humans"
             )
             left = f"; {differed} replays did not follow their record" if differed else ""
-            print(f"{suite} {planner}: {episodes} episodes, {hits / episodes:.1%} ended in a "
+            print(f"{suite} {planner}: {len(mine)} episodes, {hits / len(mine):.1%} ended in a "
                   f"collision with a human: {line}{left}", flush=True)  # fmt: skip
             if differed:
                 print(f"warning: {differed} replays of {planner} differ", file=sys.stderr)

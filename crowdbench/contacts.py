@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -145,10 +146,17 @@ def collision_contacts(
     is left out. Returns the contacts and how many replays were left out because they did
     not follow their record (a bug: the simulation is deterministic).
     """
+    records, manifest = collect(results)
+    return replay_contacts([r for r in records if keep is None or keep(r)], manifest, progress)
+
+
+def replay_contacts(
+    records: Iterable[ResultRecord], manifest: dict[str, Any], progress: bool = False
+) -> tuple[list[dict[str, float]], int]:
+    """:func:`collision_contacts` of records already read, with their scenario manifest."""
     from tqdm import tqdm
 
-    records, manifest = collect(results)
-    hits = [r for r in records if (keep is None or keep(r)) and hit_a_human(r)]
+    hits = [r for r in records if hit_a_human(r)]
     contacts, differed = [], 0
     for r in tqdm(hits, desc="replays", unit="ep", disable=not progress, dynamic_ncols=True):
         again = replay([r], manifest[r["scenario_hash"]]["definition"])
