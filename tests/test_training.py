@@ -688,3 +688,31 @@ def test_a_run_can_start_from_a_shipped_policy(tmp_path):
     after = torch.load(second / "checkpoints" / "last.pt", weights_only=True)["actor_state_dict"]
     name = next(k for k in after if k.startswith("trunk.") and k.endswith("weight"))
     assert (after[name] - policy.state_dict()[name]).abs().max() < 0.05
+
+
+def test_warm_start_std_replaces_the_sources_std_and_is_learned_from_there(tmp_path, capsys):
+    """warm_start_std: the policy, trunk and head as the source's, the std the config's."""
+    from crowdbench.training.train import CHECKPOINT, load_config, load_state, train
+    from planners.intention_gru.model import load_policy
+
+    exported = train(_tiny_config(tmp_path), tmp_path / "first")
+    source, _ = load_policy(exported)
+    ppo = {"num_steps_per_env": 8, "learning_rate": 1e-9}  # one update that moves nothing
+    config = _tiny_config(
+        tmp_path, total_steps=32, init_from=str(exported), warm_start_std=0.05, ppo=ppo
+    )
+    train(config, tmp_path / "second")
+    assert "-> 0.05 m/s (warm_start_std)" in capsys.readouterr().out
+    runner, _ = load_state(load_config(config), tmp_path / "second" / CHECKPOINT)
+    policy = runner.alg.actor.to_policy().state_dict()
+    torch.testing.assert_close(policy["log_std"].exp(), torch.full((2,), 0.05), rtol=1e-5, atol=0)
+    for key, value in source.state_dict().items():
+        if key != "log_std":
+            torch.testing.assert_close(policy[key], value, rtol=0, atol=1e-6)
+    assert not torch.allclose(source.state_dict()["log_std"].exp(), torch.full((2,), 0.05))
+    assert runner.alg.actor.distribution.log_std_param.requires_grad  # still learned
+    # a run from scratch has init_std: the key is refused there, and must be positive
+    with pytest.raises(ConfigError, match="warm_start_std needs init_from"):
+        load_config(_tiny_config(tmp_path, warm_start_std=0.05))
+    with pytest.raises(ConfigError, match="warm_start_std: must be > 0.0 m/s"):
+        load_config(_tiny_config(tmp_path, init_from=str(exported), warm_start_std=0.0))

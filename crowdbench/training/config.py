@@ -137,6 +137,19 @@ class TrainConfig:
         "shipped NAME.pt; the critic starts fresh); its steps are recorded, not counted in "
         "total_steps",
     )
+    warm_start_std: float | None = param(
+        None,
+        gt=0.0,
+        unit="m/s",
+        doc="after a warm start (init_from), set the action std of every action dimension to "
+        "this, where the source's was (null: keep the source's); it is still learned from "
+        "there. A fine-tune's exploration noise is what the curvature term mostly taxes, so "
+        "a smaller std makes the term weigh the policy's own path (SPEC 5)",
+    )
+
+    def __post_init__(self) -> None:
+        if self.warm_start_std is not None and self.init_from is None:
+            raise ValueError("warm_start_std needs init_from: a run from scratch has init_std")
 
 
 def load_config(path: str | Path) -> TrainConfig:

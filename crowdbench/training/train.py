@@ -226,7 +226,7 @@ def train(
         runner.load(ckpt)
         print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
     elif cfg.init_from is not None:
-        warm_start(runner, Path(cfg.init_from), out, cfg.planner)
+        warm_start(runner, Path(cfg.init_from), out, cfg.planner, cfg.warm_start_std)
     batch = cfg.num_envs * cfg.ppo.num_steps_per_env
     iterations = max(1, math.ceil(cfg.total_steps / batch))
     log = ProgressLog(out / PROGRESS, runner.iterations_done)
@@ -403,7 +403,9 @@ def rates_before(rows: list[dict[str, Any]], window: int = FINAL_WINDOW) -> dict
     return rates
 
 
-def warm_start(runner: CrowdRunner, source: Path, out: Path, planner: str) -> None:
+def warm_start(
+    runner: CrowdRunner, source: Path, out: Path, planner: str, std: float | None = None
+) -> None:
     """Copy the weights of ``source`` into ``runner``: a training state, or a shipped policy.
 
     A training checkpoint gives the actor and the critic. A policy checkpoint of ``planner``
@@ -411,7 +413,8 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path, planner: str) -> No
     critic keeps its fresh weights and learns the values from the first update on. The
     optimizer, counters and episodes start afresh; where the weights came from, after how many
     steps and on which suite is written to ``OUT/init_from.json`` and into the exported
-    metadata.
+    metadata. ``std`` (m/s), where given, then replaces the action std the source had
+    (``warm_start_std``).
     """
     if not source.is_file():
         raise ConfigError(f"init_from: {source}: no such training checkpoint or policy file")
@@ -435,10 +438,30 @@ def warm_start(runner: CrowdRunner, source: Path, out: Path, planner: str) -> No
         except (RuntimeError, KeyError, ValueError, TypeError) as bad:
             raise _misfit(source, bad) from None
         origin, what = source_origin(source, int(state.get("env_steps", 0))), ""
+    if std is not None:
+        was = set_action_std(runner, std)
+        print(f"action std {was} -> {std:g} m/s (warm_start_std)")
     runner.alg.actor.reset()
     runner.alg.critic.reset()
     (out / "init_from.json").write_text(json.dumps(origin) + "\n")
     print(f"initialised {what}from {source} ({origin['init_steps']} steps)")
+
+
+def set_action_std(runner: CrowdRunner, std: float) -> str:
+    """Set the actor's Gaussian std to ``std`` m/s in every dimension; the std it had, printed.
+
+    The std stays a learned parameter (rsl-rl's ``std_param``, or ``log_std_param`` for a
+    log-space std).
+    """
+    dist = runner.alg.actor.distribution
+    with torch.no_grad():
+        if hasattr(dist, "log_std_param"):
+            was = dist.log_std_param.exp().tolist()
+            dist.log_std_param.fill_(math.log(std))
+        else:
+            was = dist.std_param.tolist()
+            dist.std_param.fill_(std)
+    return "[" + ", ".join(f"{v:.3f}" for v in was) + "]"
 
 
 def _misfit(source: Path, exc: Exception) -> ConfigError:
