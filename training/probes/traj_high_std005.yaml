@@ -3,8 +3,10 @@
 # (planners/checkpoints/README.md, "Probe: the action std of a _Traj fine-tune"). Why: the
 # fine-tunes of the shipped policies barely smoothed their deterministic paths (M_cdr 0.249 ->
 # 0.241 in 1.5e6 steps at lam_c 1; a larger lam_c made them jerkier) while the curvature term
-# cost about -0.07 a step: it taxes the exploration noise more than the mean path (SPEC 5 says
-# to size the term against the noise: a smaller lam_c, a smaller initial std, or a warm start).
+# cost about -0.07 a step, read then as the term taxing the exploration noise more than the mean
+# path (SPEC 5 says to size the term against the noise: a smaller lam_c, a smaller initial std,
+# or a warm start). Measured here: at 0.05 m/s the term still costs -0.045 a step at first, so
+# the mean path pays about half of it.
 # The sweep had not probed the std. This pair brackets the shipped std, 0.05 and 0.3 m/s;
 # everything else (start, torch seed, training episodes, reward, rate) is
 # traj_high_discomfort_control.yaml's, whose run is the control at the source's std.

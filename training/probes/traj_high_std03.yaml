@@ -3,13 +3,22 @@
 # (planners/checkpoints/README.md, "Probe: the action std of a _Traj fine-tune"). Why: the
 # fine-tunes of the shipped policies barely smoothed their deterministic paths (M_cdr 0.249 ->
 # 0.241 in 1.5e6 steps at lam_c 1; a larger lam_c made them jerkier) while the curvature term
-# cost about -0.07 a step: it taxes the exploration noise more than the mean path (SPEC 5 says
-# to size the term against the noise: a smaller lam_c, a smaller initial std, or a warm start).
+# cost about -0.07 a step, read then as the term taxing the exploration noise more than the mean
+# path (SPEC 5 says to size the term against the noise: a smaller lam_c, a smaller initial std,
+# or a warm start). Measured here: at 0.05 m/s the term still costs -0.045 a step at first, so
+# the mean path pays about half of it.
 # The sweep had not probed the std. This pair brackets the shipped std, 0.05 and 0.3 m/s;
 # everything else (start, torch seed, training episodes, reward, rate) is
 # traj_high_discomfort_control.yaml's, whose run is the control at the source's std.
 # Judged by the deterministic policy on held-out seeds 502-503 of high_density, the best on
 # 504-513 (training/evaluate_snapshots.py --seeds), never the leaderboard seeds 0-9.
+# Result (seeds 502-503, 2 x 500 episodes; success / collision, M_cdr, F): 79.4 / 19.7, 0.236,
+# 0.323 at +2.5e5, rising to 88.8 / 10.6, 0.182, 0.525 at +1.75e6 (start: 86.1 / 12.6, 0.199,
+# 0.455); on 504-513 89.6 / 10.0, 0.179, F 0.544 +- 0.044 (start 0.466 +- 0.067). Shipped as
+# planners/checkpoints/intention_gru_traj_high.pt (its step_1750080.pt). Its start is the
+# intention_gru_traj_high.pt that this replaced: to train it again, take that file from git
+# (git show 8f8cdd9:planners/checkpoints/intention_gru_traj_high.pt > start.pt) and point
+# init_from at it.
 # Launch: crowdbench train training/probes/traj_high_std03.yaml \
 #           --out runs/probes/traj_high_std03
 name: probe_traj_high_std03
@@ -38,7 +47,8 @@ warm_start_std: 0.3       # m/s, the source's 0.135 replaced (then learned)
 seed: 0                    # torch: initial weights and action samples
 env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9 or 500
 num_envs: 16               # docs/definitions.md §6
-total_steps: 1000000       # probe: a fine-tune, judged every 2.5e5 steps
+total_steps: 2000000       # probe: a fine-tune, judged every 2.5e5 steps; 1e6 at first,
+                           # extended to 2e6 as its held-out F rose at every snapshot
 torch_threads: 1           # two runs share the two cores
 update_threads: 1
 checkpoint_minutes: 5
