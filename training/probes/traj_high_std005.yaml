@@ -12,6 +12,10 @@
 # traj_high_discomfort_control.yaml's, whose run is the control at the source's std.
 # Judged by the deterministic policy on held-out seeds 502-503 of high_density, the best on
 # 504-513 (training/evaluate_snapshots.py --seeds), never the leaderboard seeds 0-9.
+# Result (seeds 502-503, 2 x 500 episodes; success / collision / timeout, M_cdr, F): 76.6 /
+# 17.2 / 6.2, 0.269, 0.353 at +2.5e5, falling to 46.0 / 40.0 / 14.0, 0.336, 0.216 at +1e6
+# (start: 86.1 / 12.6 / 1.3, 0.199, 0.455). Too little exploration: the curvature term rose
+# from -0.045 to -0.092 a step. Not shipped; finished (1e6 steps), nothing kept in git.
 # Launch: crowdbench train training/probes/traj_high_std005.yaml \
 #           --out runs/probes/traj_high_std005
 name: probe_traj_high_std005

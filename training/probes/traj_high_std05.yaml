@@ -14,6 +14,10 @@
 # traj_high_discomfort_control.yaml's, whose run is the control at the source's std.
 # Judged by the deterministic policy on held-out seeds 502-503 of high_density, the best on
 # 504-513 (training/evaluate_snapshots.py --seeds), never the leaderboard seeds 0-9.
+# Result (seeds 502-503, 2 x 500 episodes; success / collision, M_cdr, F): 81.5 / 17.6, 0.214,
+# 0.343 at +2.5e5, best 89.1 / 10.7, 0.170, 0.523 at +1e6 (start: 86.1 / 12.6, 0.199, 0.455);
+# on 504-513 that snapshot scores 88.3 / 11.3, 0.167, F 0.500 +- 0.021, below the 0.3 arm's
+# 0.544. Not shipped; finished (2e6 steps), nothing kept in git.
 # Launch: crowdbench train training/probes/traj_high_std05.yaml \
 #           --out runs/probes/traj_high_std05
 name: probe_traj_high_std05
