@@ -143,8 +143,8 @@ class TrainConfig:
         unit="m/s",
         doc="after a warm start (init_from), set the action std of every action dimension to "
         "this, where the source's was (null: keep the source's); it is still learned from "
-        "there. A fine-tune's exploration noise is what the curvature term mostly taxes, so "
-        "a smaller std makes the term weigh the policy's own path (SPEC 5)",
+        "there. PPO shrinks the std over a run; a fine-tune at the shrunken std explores "
+        "too little to improve (planners/checkpoints/README.md, the action-std probe)",
     )
 
     def __post_init__(self) -> None:
