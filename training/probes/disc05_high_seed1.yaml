@@ -2,7 +2,11 @@
 # torch seed 1, everything else the same: the other half of the pair with base_high_seed1.yaml
 # (why: there). Launch: crowdbench train training/probes/disc05_high_seed1.yaml \
 #           --out runs/probes/disc05_high_seed1
-# (resumable across sessions: training/resume.py keep / restore).
+# Result (seed 500, 100 episodes; success / collision / timeout %, M_cdr, F at 8e6, 9e6, 1e7):
+# 74 / 24 / 2, 0.241, 0.322; 80 / 18 / 2, 0.204, 0.380; 75 / 22 / 3, 0.235, 0.353 (seed 0:
+# best 0.370 at 1e7; the shipped 0.25 m base 0.477). Finished (1e7 steps, 11,424 s over three
+# sessions); its resume state is out of git (planners/checkpoints/README.md, "Replicates at
+# torch seed 1").
 name: probe_disc05_high_seed1
 planner: intention_gru
 scenario: high_density
