@@ -52,11 +52,10 @@ snapshot_steps: 250000
 print_every: 50
 ppo:                       # docs/definitions.md §6, with the probes' learning rate
   learning_rate: 3.0e-4
-  # Added at 6.1-6.7e6 steps (the held-out success of intention_gru_high sat at 43-50 % from
-  # 3e6 to 6.4e6 steps, its 4e6 snapshot at 28 %: the rate that made the probes learn fast
-  # keeps the late policy moving): from 7e6 steps of the policy's training on (a warm
-  # start's counted), CrowdNav++'s own rate (arguments.py: lr 4e-5), for all four runs.
-  learning_rate_steps: {7000000: 1.0e-5}   # this probe: a quarter of the shipped runs' 4e-5
+  # From 7e6 steps of the policy's training on (a warm start's counted, so from this run's
+  # first step): 1e-5, a quarter of the 4e-5 (CrowdNav++'s arguments.py rate) that the four
+  # shipped runs and every earlier fine-tune use from there.
+  learning_rate_steps: {7000000: 1.0e-5}
   optimizer: rmsprop
   rmsprop_alpha: 0.99
   optimizer_eps: 1.0e-5
