@@ -716,3 +716,30 @@ def test_warm_start_std_replaces_the_sources_std_and_is_learned_from_there(tmp_p
         load_config(_tiny_config(tmp_path, warm_start_std=0.05))
     with pytest.raises(ConfigError, match="warm_start_std: must be > 0.0 m/s"):
         load_config(_tiny_config(tmp_path, init_from=str(exported), warm_start_std=0.0))
+
+
+def test_min_std_floors_the_std_sampled_from_and_exported_and_is_absent_by_default(tmp_path):
+    """min_std: rsl-rl's std_range on the actor; the std it samples with never below it."""
+    from crowdbench.training.config import rsl_config
+    from crowdbench.training.train import CHECKPOINT, load_config, load_state, train
+
+    plain = rsl_config(load_config(_tiny_config(tmp_path)))["actor"]["distribution_cfg"]
+    assert "std_range" not in plain  # runs without the key build the actor as before
+    config = _tiny_config(tmp_path, min_std=1.5)  # TINY starts at init_std 1.0 m/s
+    floored = rsl_config(load_config(config))["actor"]["distribution_cfg"]
+    assert floored == {**plain, "std_range": [1.5, 1.0e6]}
+    out = tmp_path / "run"
+    train(config, out)
+    rows = [json.loads(line) for line in (out / "progress.jsonl").read_text().splitlines()]
+    assert rows and all(r["action_std"] == pytest.approx([1.5, 1.5]) for r in rows)
+    runner, _ = load_state(load_config(config), out / CHECKPOINT)
+    dist = runner.alg.actor.distribution
+    # the parameter is under the floor (a clamp passes it no gradient); what is sampled is not
+    torch.testing.assert_close(dist.log_std_param.exp(), torch.ones(2), rtol=1e-6, atol=0)
+    exported = runner.alg.actor.to_policy().state_dict()["log_std"].exp()
+    torch.testing.assert_close(exported, torch.full((2,), 1.5), rtol=1e-6, atol=0)
+    with pytest.raises(ConfigError, match="min_std: must be > 0.0 m/s"):
+        load_config(_tiny_config(tmp_path, min_std=0.0))
+    source = train(_tiny_config(tmp_path), tmp_path / "source")
+    with pytest.raises(ConfigError, match="warm_start_std 0.1 m/s is below min_std 0.2 m/s"):
+        load_config(_tiny_config(tmp_path, init_from=str(source), warm_start_std=0.1, min_std=0.2))

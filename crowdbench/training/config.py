@@ -147,9 +147,30 @@ class TrainConfig:
         "too little to improve (planners/checkpoints/README.md, the action-std probe)",
     )
 
+    min_std: float | None = param(
+        None,
+        gt=0.0,
+        unit="m/s",
+        doc="a floor on the actor's Gaussian std in every action dimension for the whole run "
+        "(rsl-rl's std_range): the std is still learned, but the one sampled from and scored "
+        "is never below this (null: no floor). PPO shrinks the std over a run, 0.5 -> 0.135 "
+        "m/s in the shipped ones, and a fine-tune explores more once it is raised again "
+        "(planners/checkpoints/README.md, the action-std probe); the policy a planner plays is "
+        "the mean action, which the floor does not touch",
+    )
+
     def __post_init__(self) -> None:
         if self.warm_start_std is not None and self.init_from is None:
             raise ValueError("warm_start_std needs init_from: a run from scratch has init_std")
+        if (
+            self.min_std is not None
+            and self.warm_start_std is not None
+            and self.warm_start_std < self.min_std
+        ):
+            raise ValueError(
+                f"warm_start_std {self.warm_start_std:g} m/s is below min_std {self.min_std:g} "
+                "m/s: the floor would replace it"
+            )
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -209,8 +230,21 @@ def rsl_config(cfg: TrainConfig) -> dict[str, Any]:
             "schedule": p.schedule,
             "desired_kl": p.desired_kl,
         },
-        **learner.rsl_models(model, cfg.share_trunk),
+        **_with_std_floor(learner.rsl_models(model, cfg.share_trunk), cfg.min_std, cfg.planner),
     }
+
+
+def _with_std_floor(
+    models: dict[str, dict[str, Any]], min_std: float | None, planner: str
+) -> dict[str, dict[str, Any]]:
+    """The learner's rsl-rl model configs, the actor's std clamped to ``[min_std, 1e6]``."""
+    if min_std is None:
+        return models
+    dist = models["actor"].get("distribution_cfg")
+    if dist is None:
+        raise ConfigError(f"min_std: planner {planner!r}'s actor has no Gaussian to floor")
+    actor = {**models["actor"], "distribution_cfg": {**dist, "std_range": [min_std, 1.0e6]}}
+    return {**models, "actor": actor}
 
 
 OPERATIONAL_KEYS = frozenset(

@@ -209,8 +209,12 @@ class IntentionGRUModel(nn.Module):
         state = {f"trunk.{k}": v for k, v in self.net.state_dict().items()}
         state.update({f"head.{k}": v for k, v in self.head.state_dict().items()})
         dist = self.distribution
-        log_std = dist.log_std_param if hasattr(dist, "log_std_param") else dist.std_param.log()
-        state["log_std"] = log_std
+        # the std it samples with: the parameter clamped to the distribution's std_range
+        # (a training config's min_std; the default range leaves every std as it is)
+        if hasattr(dist, "log_std_param"):
+            state["log_std"] = dist.log_std_param.clamp(*dist.log_std_range)
+        else:
+            state["log_std"] = dist.std_param.clamp(*dist.std_range).log()
         policy.load_state_dict({k: v.detach().cpu() for k, v in state.items()})
         return policy.eval()
 
