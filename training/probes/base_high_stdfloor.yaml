@@ -5,7 +5,8 @@
 # policy afterwards was a fine-tune with the std raised again to 0.3 (planners/checkpoints/
 # README.md, "Probe: the action std"; at 0.05 m/s it fell); in those fine-tunes the std barely
 # moved (0.30 -> 0.24 over 2e6 steps at 4e-5, 0.30 -> 0.295 at 1e-5), so a floor can only act
-# over a whole run. 0.25 m/s is the std those fine-tunes gained at. Compared with the two draws
+# over a whole run. 0.25 m/s is the std those fine-tunes gained at; the shipped run's std fell
+# to it at about 4.5e6 steps, so the floor binds from about there on. Compared with the two draws
 # of the recipe without a floor: seed 0 (shipped, held-out seed 500: 89 / 11 %, F 0.477 at 9e6)
 # and base_high_seed1.yaml (76 / 22 % at 9e6). If it does better, its 5e6 snapshot is the
 # start of a _Traj fork, as intention_gru_traj_high.yaml is of the shipped run's.
