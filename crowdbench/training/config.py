@@ -152,8 +152,9 @@ class TrainConfig:
         gt=0.0,
         unit="m/s",
         doc="a floor on the actor's Gaussian std in every action dimension for the whole run "
-        "(rsl-rl's std_range): the std is still learned, but the one sampled from and scored "
-        "is never below this (null: no floor). PPO shrinks the std over a run, 0.5 -> 0.135 "
+        "(rsl-rl's std_range): the std is learned down to this and then held at it (a clamp "
+        "passes no gradient, so a std at the floor stays there); the one sampled from and "
+        "scored is never below it (null: no floor). PPO shrinks the std over a run, 0.5 -> 0.135 "
         "m/s in the shipped ones, and a fine-tune explores more once it is raised again "
         "(planners/checkpoints/README.md, the action-std probe); the policy a planner plays is "
         "the mean action, which the floor does not touch",

@@ -33,7 +33,7 @@ model:                     # planners/configs/intention_gru_cpu.yaml with init_s
 # CrowdNav++: success +10, collision -20, discomfort (d - 0.25) 10 dt within 0.25 m, progress 2/m
 reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.25, discomfort_offset: -0.625,
          discomfort_slope: 2.5, progress: 2.0}
-min_std: 0.25             # m/s: the floor (the std starts at init_std 0.5 and is learned above it)
+min_std: 0.25             # m/s: the floor (the std starts at init_std 0.5, is learned down to it, then held)
 seed: 1                    # torch: initial weights and action samples (base_high_seed1.yaml's)
 env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9 or 500
 num_envs: 16               # docs/definitions.md §6
