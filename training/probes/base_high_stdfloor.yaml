@@ -16,11 +16,11 @@
 #           --out runs/probes/base_high_stdfloor
 # (resumable across sessions: python training/resume.py keep runs/probes/base_high_stdfloor,
 # then python training/resume.py restore probe_base_high_stdfloor runs/probes/base_high_stdfloor)
-# Result so far (stopped at 4.88e6 steps, 4,239 s, two runs at a time; resume state in
-# training/resume/probe_base_high_stdfloor/): the std reached the floor at about 3.5e6 (the
+# Result so far (stopped at 5.78e6 steps, 4,859 s, two runs at a time; resume state and the
+# 5e6 snapshot's weights in training/resume/probe_base_high_stdfloor/): the std reached the floor at about 3.5e6 (the
 # shipped run's was 0.29 there). Seed 500, 100 episodes (success / collision / timeout %, F) at
-# 1e6-4e6: 24 / 59 / 17, 0.155; 44 / 42 / 14, 0.194; 31 / 42 / 27, 0.151; 42 / 48 / 10, 0.198
-# (the unfloored seed 0: 0.176, 0.202, 0.206, 0.190). Level so far, as before the floor binds.
+# 1e6-5e6: 24 / 59 / 17, 0.155; 44 / 42 / 14, 0.194; 31 / 42 / 27, 0.151; 42 / 48 / 10, 0.198;
+# 55 / 40 / 5, 0.250 (the unfloored seed 0: 0.176, 0.202, 0.206, 0.190, 0.218). Level so far, as before the floor binds.
 name: probe_base_high_stdfloor
 planner: intention_gru
 scenario: high_density

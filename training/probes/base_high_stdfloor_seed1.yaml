@@ -10,11 +10,11 @@
 #           --out runs/probes/base_high_stdfloor_seed1
 # (resumable across sessions: python training/resume.py keep runs/probes/base_high_stdfloor_seed1,
 # then python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1)
-# Result so far (stopped at 4.80e6 steps, 4,186 s, two runs at a time; resume state in
-# training/resume/probe_base_high_stdfloor_seed1/): the std reached the floor at about 2.5e6.
-# Seed 500, 100 episodes (success / collision / timeout %, F) at 1e6-4e6: 30 / 42 / 28, 0.167;
-# 45 / 46 / 9, 0.210; 59 / 35 / 6, 0.249; 49 / 48 / 3, 0.196 (the unfloored seed 1: 0.152,
-# 0.184, 0.220, 0.151).
+# Result so far (stopped at 5.68e6 steps, 4,807 s, two runs at a time; resume state and the
+# 5e6 snapshot's weights in training/resume/probe_base_high_stdfloor_seed1/): the std reached the floor at about 2.5e6.
+# Seed 500, 100 episodes (success / collision / timeout %, F) at 1e6-5e6: 30 / 42 / 28, 0.167;
+# 45 / 46 / 9, 0.210; 59 / 35 / 6, 0.249; 49 / 48 / 3, 0.196; 68 / 26 / 6, 0.259 (the unfloored
+# seed 1: 0.152, 0.184, 0.220, 0.151, 0.245).
 name: probe_base_high_stdfloor_seed1
 planner: intention_gru
 scenario: high_density
