@@ -10,11 +10,15 @@
 #           --out runs/probes/base_high_stdfloor_seed1
 # (resumable across sessions: python training/resume.py keep runs/probes/base_high_stdfloor_seed1,
 # then python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1)
-# Result so far (stopped at 5.68e6 steps, 4,807 s, two runs at a time; resume state and the
-# 5e6 snapshot's weights in training/resume/probe_base_high_stdfloor_seed1/): the std reached the floor at about 2.5e6.
-# Seed 500, 100 episodes (success / collision / timeout %, F) at 1e6-5e6: 30 / 42 / 28, 0.167;
-# 45 / 46 / 9, 0.210; 59 / 35 / 6, 0.249; 49 / 48 / 3, 0.196; 68 / 26 / 6, 0.259 (the unfloored
-# seed 1: 0.152, 0.184, 0.220, 0.151, 0.245).
+# Result (1e7 steps, 11,149 s over two sessions, two to four runs at a time; the 5e6 and 1e7
+# snapshots kept: training/resume/probe_base_high_stdfloor_seed1/, 1e7 as its last.pt): the std
+# reached the floor at about 2.5e6. Seed 500, 100 episodes (success / collision / timeout %, F)
+# at 1e6-1e7: 30/42/28, 0.167; 45/46/9, 0.210; 59/35/6, 0.249; 49/48/3, 0.196; 68/26/6, 0.259;
+# 59/34/7, 0.233; 65/31/4, 0.264; 90/10/0, 0.531; 91/9/0, 0.583; 93/7/0, 0.671 (the unfloored
+# seed 1: 0.132 and 0.123 at 6-7e6, its best 0.338 at 1e7). Seeds 502-503, 2 x 500: 9e6
+# 87.3 / 12.6 %, M_cdr 0.200, F 0.453; 1e7 90.0 / 9.4 %, 0.221, 0.569 (the shipped
+# intention_gru_high.pt: 87.9 / 11.4 %, 0.249, 0.471). A finalist for intention_gru_high.pt, on
+# seeds 504-513 next (planners/checkpoints/README.md, "Run: a floor under the action std").
 name: probe_base_high_stdfloor_seed1
 planner: intention_gru
 scenario: high_density
