@@ -16,15 +16,19 @@
 #           --out runs/probes/base_high_stdfloor
 # (resumable across sessions: python training/resume.py keep runs/probes/base_high_stdfloor,
 # then python training/resume.py restore probe_base_high_stdfloor runs/probes/base_high_stdfloor)
-# Result (1e7 steps, 10,927 s over two sessions, two to four runs at a time; the 5e6 and 9e6
-# snapshots' weights kept in training/resume/probe_base_high_stdfloor/snapshots/): the std
+# Result (1e7 steps, 10,927 s over two sessions, two to four runs at a time; its resume state,
+# with the 5e6 and 9e6 snapshots' weights, was in training/resume/probe_base_high_stdfloor/
+# until the run's end was settled (to put it back: git checkout 1046420 --
+# training/resume/probe_base_high_stdfloor): the std
 # reached the floor at about 3.5e6. Seed 500, 100 episodes (success / collision / timeout %, F)
 # at 1e6-1e7: 24/59/17, 0.155; 44/42/14, 0.194; 31/42/27, 0.151; 42/48/10, 0.198; 55/40/5,
 # 0.250; 47/37/16, 0.187; 68/24/8, 0.276; 80/20/0, 0.323; 90/8/2, 0.627; 91/8/1, 0.628 (the
 # unfloored seed 0: no low at 6-7e6 where it had 0.142; its best 0.477 at 9e6). Seeds 502-503,
 # 2 x 500: 9e6 89.4 / 8.9 %, M_cdr 0.229, F 0.584; 1e7 88.5 / 10.5 %, 0.240, 0.516 (the shipped
-# intention_gru_high.pt: 87.9 / 11.4 %, 0.249, 0.471). A finalist for intention_gru_high.pt, on
-# seeds 504-513 next (planners/checkpoints/README.md, "Run: a floor under the action std").
+# intention_gru_high.pt then: 87.9 / 11.4 %, 0.249, 0.471). Seeds 504-513, 10 x 500, at 9e6:
+# 88.7 / 10.0 %, 0.226, F 0.541 (0.548 over 502-513): below the seed-1 run's 1e7 (0.627), which
+# ships as intention_gru_high.pt (planners/checkpoints/README.md, "Run: a floor under the action
+# std").
 name: probe_base_high_stdfloor
 planner: intention_gru
 scenario: high_density

@@ -10,15 +10,19 @@
 #           --out runs/probes/base_high_stdfloor_seed1
 # (resumable across sessions: python training/resume.py keep runs/probes/base_high_stdfloor_seed1,
 # then python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1)
-# Result (1e7 steps, 11,149 s over two sessions, two to four runs at a time; the 5e6 and 1e7
-# snapshots kept: training/resume/probe_base_high_stdfloor_seed1/, 1e7 as its last.pt): the std
+# Result (1e7 steps, 11,149 s over two sessions, two to four runs at a time; its resume state,
+# the 5e6 snapshot and the 1e7 state as last.pt, was in
+# training/resume/probe_base_high_stdfloor_seed1/ until the run shipped (to put it back: git
+# checkout 1046420 -- training/resume/probe_base_high_stdfloor_seed1): the std
 # reached the floor at about 2.5e6. Seed 500, 100 episodes (success / collision / timeout %, F)
 # at 1e6-1e7: 30/42/28, 0.167; 45/46/9, 0.210; 59/35/6, 0.249; 49/48/3, 0.196; 68/26/6, 0.259;
 # 59/34/7, 0.233; 65/31/4, 0.264; 90/10/0, 0.531; 91/9/0, 0.583; 93/7/0, 0.671 (the unfloored
 # seed 1: 0.132 and 0.123 at 6-7e6, its best 0.338 at 1e7). Seeds 502-503, 2 x 500: 9e6
 # 87.3 / 12.6 %, M_cdr 0.200, F 0.453; 1e7 90.0 / 9.4 %, 0.221, 0.569 (the shipped
-# intention_gru_high.pt: 87.9 / 11.4 %, 0.249, 0.471). A finalist for intention_gru_high.pt, on
-# seeds 504-513 next (planners/checkpoints/README.md, "Run: a floor under the action std").
+# intention_gru_high.pt then: 87.9 / 11.4 %, 0.249, 0.471). Seeds 504-513, 10 x 500, at 1e7:
+# 92.0 / 7.8 %, 0.215, F 0.638 (0.627 over 502-513, the earlier policy's 0.447): SHIPPED as
+# intention_gru_high.pt (leaderboard high_density 91.0 / 8.7 %, F 0.603; planners/checkpoints/
+# README.md, "Run: a floor under the action std").
 name: probe_base_high_stdfloor_seed1
 planner: intention_gru
 scenario: high_density

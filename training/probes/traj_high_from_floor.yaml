@@ -9,10 +9,10 @@
 # Judged every 2.5e5 steps by the deterministic policy on held-out seeds 502-503 (2 x 500, the
 # pass the shipped _traj(high) was chosen by), never the leaderboard seeds 0-9.
 # Launch: crowdbench train training/probes/traj_high_from_floor.yaml --out runs/probes/traj_high_from_floor
-# (on a fresh machine, first python training/resume.py restore probe_base_high_stdfloor_seed1
-# runs/probes/base_high_stdfloor_seed1, whose last.pt is the state at 10,000,320, and cp it to
-# checkpoints/step_10000320.pt there; this run's own resume state: training/resume.py
-# keep/restore probe_traj_high_from_floor).
+# (to start it on a fresh machine: git checkout 1046420 -- training/resume/probe_base_high_stdfloor_seed1,
+# python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
+# whose last.pt is the state at 10,000,320, and cp it to checkpoints/step_10000320.pt there; to
+# go on with it: training/resume.py restore probe_traj_high_from_floor runs/probes/traj_high_from_floor).
 name: probe_traj_high_from_floor
 planner: intention_gru_traj
 scenario: high_density

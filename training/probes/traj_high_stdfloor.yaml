@@ -14,10 +14,13 @@
 # training/resume.py restore probe_base_high_stdfloor runs/probes/base_high_stdfloor, which puts
 # its 5e6 snapshot back; this run's own resume state: training/resume.py keep/restore
 # probe_traj_high_stdfloor).
-# Result so far (stopped at 3.19e6 of 5e6 steps, 4,702 s, two to four runs at a time; resume
-# state in training/resume/probe_traj_high_stdfloor/): seed 500, 100 episodes (success /
-# collision %, F) every 5e5 from +5e5: 56/38, 0.235; 63/33, 0.239; 59/30, 0.243; 61/28, 0.244;
-# 78/22, 0.324; 81/19, 0.339 (the shipped run's fork: 0.215 at +2e6, 0.344 at +3e6, 0.631 at +5e6).
+# Result (5e6 steps, 8,474 s over two sessions, two to four runs at a time; nothing shipped, so
+# its resume state is gone; at 3.19e6: git checkout a59b87b -- training/resume/probe_traj_high_stdfloor):
+# seed 500, 100 episodes (success / collision %, F) every 5e5 from +5e5: 56/38, 0.235; 63/33,
+# 0.239; 59/30, 0.243; 61/28, 0.244; 78/22, 0.324; 81/19, 0.339; 92/8, 0.638; 92/8, 0.635; 91/9,
+# 0.586; 81/17, 0.353 (the shipped run's fork: 0.344 at +3e6, 0.321 at +4e6, 0.631 at +5e6).
+# Seeds 502-503, 2 x 500: +3.5e6 82.0 / 17.8 %, M_cdr 0.189, F 0.358; +4e6 83.4 / 16.4 %, 0.180,
+# 0.376 (the shipped intention_gru_traj_high.pt: 0.579): seed 500 flattered it by 0.26-0.28.
 name: probe_traj_high_stdfloor
 planner: intention_gru_traj
 scenario: high_density

@@ -13,10 +13,13 @@
 # training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
 # which puts its 5e6 snapshot back; this run's own resume state: training/resume.py keep/restore
 # probe_traj_high_stdfloor_seed1).
-# Result so far (stopped at 3.01e6 of 5e6 steps, 4,454 s, two to four runs at a time; resume
-# state in training/resume/probe_traj_high_stdfloor_seed1/): seed 500, 100 episodes (success /
-# collision %, F) every 5e5 from +5e5: 62/34, 0.247; 44/41, 0.204; 61/35, 0.244; 63/33, 0.240;
-# 87/13, 0.422; 85/15, 0.390 (the unfloored seed-1 fork: 0.195 at +2e6, 0.292 at +3e6).
+# Result (5e6 steps, 8,697 s over two sessions, two to four runs at a time; nothing shipped, so
+# its resume state is gone; at 3.01e6: git checkout a59b87b -- training/resume/probe_traj_high_stdfloor_seed1):
+# seed 500, 100 episodes (success / collision %, F) every 5e5 from +5e5: 62/34, 0.247; 44/41,
+# 0.204; 61/35, 0.244; 63/33, 0.240; 87/13, 0.422; 85/15, 0.390; 87/13, 0.439; 84/16, 0.380;
+# 83/16, 0.390; 89/11, 0.522 (the unfloored seed-1 fork: 0.292 at +3e6, 0.336 at +4e6, 0.250 at
+# +5e6). Seeds 502-503, 2 x 500, at +5e6: 83.1 / 16.9 %, M_cdr 0.162, F 0.392 (the shipped
+# intention_gru_traj_high.pt: 0.579).
 name: probe_traj_high_stdfloor_seed1
 planner: intention_gru_traj
 scenario: high_density
