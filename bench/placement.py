@@ -68,6 +68,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--out", default="runs/placement", help="results folder (a rerun resumes; runs/placement)"
     )
     parser.add_argument("--json", help="also write the table to this JSON file")
+    parser.add_argument(
+        "--allow-mixed",
+        action="store_true",
+        help="accept records of several code versions in --out (rows kept from an earlier run "
+        "beside rows played again after one planner changed; as `crowdbench leaderboard`)",
+    )
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.episodes < 1:
         parser.error("--seeds and --episodes must be at least 1")
@@ -96,7 +102,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             first = base.protocol.first_seed
             records, manifest = collect([path])
             mine = list(filter(in_protocol(first, args.seeds, args.episodes), records))
-            (board,) = build_boards(mine, manifest)
+            (board,) = build_boards(mine, manifest, allow_mixed=args.allow_mixed)
             for row in board.rows:
                 rows.setdefault(row.planner, {})[rule] = {
                     "success": 100 * row.mean("M_sr"),
