@@ -13,6 +13,12 @@
 # python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
 # whose last.pt is the state at 10,000,320, and cp it to checkpoints/step_10000320.pt there; to
 # go on with it: training/resume.py restore probe_traj_high_from_floor runs/probes/traj_high_from_floor).
+# Result (1e6 steps, 2,250 s beside the boards): seeds 502-503, 2 x 500 (success / collision %,
+# M_cdr, F) every 2.5e5: 87.7 / 11.7, 0.198, 0.484; 90.2 / 9.4, 0.202, 0.573; 90.4 / 9.3, 0.207,
+# 0.575; 90.1 / 9.7, 0.219, 0.554 (its start 90.0 / 9.4, 0.221, 0.569; the shipped
+# intention_gru_traj_high.pt 89.8 / 9.2, 0.209, 0.579). None above the shipped _Traj policy, so
+# none went on to seeds 504-513 yet; +5e5 and +7.5e5 kept (training/resume/
+# probe_traj_high_from_floor/snapshots/) for that pass.
 name: probe_traj_high_from_floor
 planner: intention_gru_traj
 scenario: high_density
