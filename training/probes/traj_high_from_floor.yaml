@@ -16,9 +16,11 @@
 # Result (1e6 steps, 2,250 s beside the boards): seeds 502-503, 2 x 500 (success / collision %,
 # M_cdr, F) every 2.5e5: 87.7 / 11.7, 0.198, 0.484; 90.2 / 9.4, 0.202, 0.573; 90.4 / 9.3, 0.207,
 # 0.575; 90.1 / 9.7, 0.219, 0.554 (its start 90.0 / 9.4, 0.221, 0.569; the shipped
-# intention_gru_traj_high.pt 89.8 / 9.2, 0.209, 0.579). None above the shipped _Traj policy, so
-# none went on to seeds 504-513 yet; +5e5 and +7.5e5 kept (training/resume/
-# probe_traj_high_from_floor/snapshots/) for that pass.
+# intention_gru_traj_high.pt 89.8 / 9.2, 0.209, 0.579). Seeds 504-513, 10 x 500: +5e5 90.9 /
+# 9.0 %, 0.197, F 0.594; +7.5e5 90.7 / 9.1 %, 0.199, 0.588 (the shipped _Traj policy: 90.3 /
+# 8.8 %, 0.213, 0.594; its start 0.638). Level with the shipped _Traj policy (0.590 and 0.586
+# over 502-513 against 0.592), below its start: not shipped, run closed (its resume state
+# with both snapshots: git checkout 676d573 -- training/resume/probe_traj_high_from_floor).
 name: probe_traj_high_from_floor
 planner: intention_gru_traj
 scenario: high_density
