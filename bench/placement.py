@@ -71,8 +71,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--allow-mixed",
         action="store_true",
-        help="accept records of several code versions in --out (rows kept from an earlier run "
-        "beside rows played again after one planner changed; as `crowdbench leaderboard`)",
+        help="accept records of several code versions or scenario definitions in --out (rows "
+        "kept from an earlier run beside one played again after its planner changed; as "
+        "`crowdbench leaderboard --allow-mixed`)",
     )
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.episodes < 1:
