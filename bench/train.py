@@ -17,6 +17,13 @@ count it
    episode restarts (generation and reset), the robots' observations (``observe_many``), the
    tensors for rsl-rl.
 
+The first line is the machine's own yardstick: one core's float32 matrix-product rate
+(GFLOP/s) on the shape of the ``cpu`` model's widest layer, the self-attention's input
+projection over a mini-batch's neighbour slots. The update is mostly such products (about
+55 % of its time), so the figures above follow this rate from machine to machine: the
+2,000 env-steps/s target was set on a machine whose network-only ceiling was about 2,400;
+on a 2.0 GHz AMD EPYC of 28 GFLOP/s the same code gives about 1,100 (ceiling 1,300).
+
 ``--profile`` adds a cProfile of the env alone (top functions by own time).
 """
 
@@ -34,6 +41,25 @@ import torch
 from crowdbench.training.train import PPOConfig, TrainConfig, make_runner
 
 ITERATIONS = {"cpu": 3, "published": 1}
+GEMM_SHAPE = (13_000, 64, 192)  # rows (robot-steps x slots of a mini-batch), in, out
+
+
+def gemm_rate(shape: tuple[int, int, int] = GEMM_SHAPE, repeats: int = 30) -> float:
+    """One thread's float32 ``linear`` rate on ``shape`` (GFLOP/s): the machine's yardstick."""
+    rows, n_in, n_out = shape
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        x, w, b = torch.randn(rows, n_in), torch.randn(n_out, n_in), torch.randn(n_out)
+        for _ in range(3):
+            torch.nn.functional.linear(x, w, b)
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            torch.nn.functional.linear(x, w, b)
+        seconds = (time.perf_counter() - t0) / repeats
+    finally:
+        torch.set_num_threads(threads)
+    return 2 * rows * n_in * n_out / seconds / 1e9
 
 
 def measure(
@@ -137,6 +163,11 @@ def main() -> None:
     )
     parser.add_argument("--profile", action="store_true", help="cProfile the env alone")
     args = parser.parse_args()
+    rows, n_in, n_out = GEMM_SHAPE
+    print(
+        f"machine: {gemm_rate():.1f} GFLOP/s, one thread's float32 linear"
+        f" {rows} x {n_in} -> {n_out} (the cpu model's widest layer)"
+    )
     print(
         f"{args.scenario}, torch threads {args.threads}"
         f" (update: {args.update_threads or args.threads}), {args.mini_batches} mini-batches; "
