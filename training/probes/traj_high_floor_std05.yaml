@@ -13,6 +13,11 @@
 # (to start it on a fresh machine: git checkout 1046420 -- training/resume/probe_base_high_stdfloor_seed1,
 # python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
 # whose last.pt is the state at 10,000,320, and cp it to checkpoints/step_10000320.pt there).
+# Result: stopped at 1,230,240 steps (2,633 s, two runs sharing the cores), falling. Seeds
+# 502-503, 2 x 500 (success / collision %, M_cdr, F): +5e5 87.1 / 12.9, 0.180, 0.456; +1e6
+# 86.0 / 13.9, 0.183, 0.424 (its start 90.0 / 9.4, 0.221, 0.569), where the 1e-5 twin was at
+# 0.590 and 0.550: at the full late rate the raised std costs safety it does not win back
+# within 1e6 steps. Not shipped; no resume state is kept.
 name: probe_traj_high_floor_std05
 planner: intention_gru_traj
 scenario: high_density

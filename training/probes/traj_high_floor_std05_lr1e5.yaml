@@ -6,13 +6,22 @@
 # fine-tune at the floor's std (traj_high_from_floor.yaml) only came level with the shipped
 # _Traj policy; the action-std probe found that a fine-tune at a raised std (0.3 or 0.5 m/s)
 # improves past its start where one at the shrunken std falls back.
-# Judged every 5e5 steps by the deterministic policy on held-out seeds 502-503 (2 x 500),
-# the best on 504-513 (10 x 500); never the leaderboard seeds 0-9.
+# Judged by the deterministic policy on held-out seeds 502-503 (2 x 500; planned every 5e5
+# steps, every 2.5e5 scored), the best on 504-513 (10 x 500); never the leaderboard seeds 0-9.
 # This arm: a quarter of the base run's late rate, 1e-5. Its twin traj_high_floor_std05.yaml: 4e-5.
 # Launch: crowdbench train training/probes/traj_high_floor_std05_lr1e5.yaml --out runs/probes/traj_high_floor_std05_lr1e5
 # (to start it on a fresh machine: git checkout 1046420 -- training/resume/probe_base_high_stdfloor_seed1,
 # python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
 # whose last.pt is the state at 10,000,320, and cp it to checkpoints/step_10000320.pt there).
+# Result (2e6 steps, 4,309 s, two runs sharing the cores for the first 1.23e6): seeds 502-503,
+# 2 x 500 (success / collision %, M_cdr, F) every 2.5e5: 89.7 / 10.1, 0.201, 0.545; 90.9 / 8.9,
+# 0.201, 0.590; 90.6 / 9.3, 0.200, 0.578; 90.1 / 9.9, 0.195, 0.550; 91.7 / 8.1, 0.192, 0.634;
+# 92.5 / 7.4, 0.195, 0.660; 90.4 / 9.4, 0.188, 0.572; 90.9 / 8.8, 0.185, 0.607 (its start 90.0 /
+# 9.4, 0.221, 0.569; the _Traj policy shipped before 89.8 / 9.2, 0.209, 0.579). Seeds 504-513,
+# 10 x 500: +1.5e6 (the best) 91.7 / 8.2 %, 0.184, F 0.632 ± 0.053; +5e5 91.2 / 8.7 %, 0.192,
+# 0.604. Mean F over 502-513: 0.637 (+1.5e6), against 0.592 for the _Traj policy shipped before
+# and 0.627 for its start: SHIPPED as planners/checkpoints/intention_gru_traj_high.pt
+# (--export-from step_1500000.pt, 3,169 s). The run is finished; no resume state is kept.
 name: probe_traj_high_floor_std05_lr1e5
 planner: intention_gru_traj
 scenario: high_density
