@@ -11,6 +11,7 @@ a human that came within a second of the flow placing that human (:mod:`crowdben
 
     python bench/placement.py                        # 10 seeds x 500 episodes, both suites
     python bench/placement.py --seeds 1 --episodes 100 --suite high_density
+    python bench/placement.py --planner intention_gru_traj:density=high   # one row, both suites
 
 The episodes are played by the suite runner into ``--out`` (resumable); under the suites'
 rule they are the leaderboard's own episodes (seeds 0-9).
@@ -65,6 +66,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--suite", action="append", choices=sorted(PLANNERS), help="only this suite (repeatable)"
     )
     parser.add_argument(
+        "--planner",
+        action="append",
+        choices=sorted({p for names in PLANNERS.values() for p in names}),
+        help="only this row, on every suite that has it (repeatable): one played again after "
+        "its checkpoint changed",
+    )
+    parser.add_argument(
         "--out", default="runs/placement", help="results folder (a rerun resumes; runs/placement)"
     )
     parser.add_argument("--json", help="also write the table to this JSON file")
@@ -89,9 +97,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     table = []
     for suite in args.suite or list(PLANNERS):
+        planners = [p for p in PLANNERS[suite] if not args.planner or p in args.planner]
+        if not planners:
+            continue
         t0 = time.perf_counter()
         base = resolve_scenario(suite)
-        planners = list(PLANNERS[suite])
         rows: dict[str, dict[str, dict[str, float]]] = {}
         placed: dict[str, float] = {}
         for rule in RULES:

@@ -29,3 +29,19 @@ def test_both_rules_are_played_for_every_planner(tmp_path, capsys):
     suite = bench.resolve_scenario("high_density")
     assert bench.with_rule(suite, "ends").digest() == suite.digest()
     assert bench.with_rule(suite, "robots").digest() != suite.digest()
+
+
+def test_planner_option_plays_only_that_row_on_every_suite_that_has_it(tmp_path):
+    bench = load_script("bench/placement.py")
+    table = tmp_path / "placement.json"
+    argv = ["--seeds", "1", "--episodes", "2", "--workers", "1", "--planner", "orca"]
+    assert bench.main([*argv, "--out", str(tmp_path / "runs"), "--json", str(table)]) == 0
+    rows = json.loads(table.read_text())
+    assert [(r["suite"], r["planner"]) for r in rows] == [
+        ("high_density", "orca"), ("low_density", "orca"),
+    ]  # fmt: skip
+    # a row only one suite has: the other suite is not played at all
+    only_low = ["--planner", "intention_gru:density=low", "--out", str(tmp_path / "low")]
+    assert bench.main(["--seeds", "1", "--episodes", "2", "--workers", "1", *only_low]) == 0
+    assert not (tmp_path / "low" / "high_density_ends").exists()
+    assert (tmp_path / "low" / "low_density_robots" / "results.jsonl").stat().st_size
