@@ -10,16 +10,15 @@
 # (to start it on a fresh machine: git checkout 1046420 -- training/resume/probe_base_high_stdfloor_seed1,
 # python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
 # whose last.pt is the state at 10,000,320, and cp it to checkpoints/step_10000320.pt there).
-# Status (2026-12-22): stopped at 1,696,800 steps (4,644 s, beside the boards, bench/placement.py
-# and CI), its resume state and the +2.5e5 snapshot kept in training/resume/
-# probe_traj_high_floor_std05_lr1e5_seed1 (python training/resume.py restore
-# probe_traj_high_floor_std05_lr1e5_seed1 runs/probes/traj_high_floor_std05_lr1e5_seed1, then the
-# launch command above resumes it). Seeds 502-503, 2 x 500 (success / collision %, M_cdr, F) every 2.5e5: 91.5 / 8.2,
-# 0.212, 0.617; 91.2 / 8.5, 0.199, 0.612; 89.2 / 10.5, 0.199, 0.530; 90.1 / 9.7, 0.195, 0.560;
-# 90.3 / 9.6, 0.190, 0.565; 88.9 / 11.0, 0.187, 0.513 (seed 0's run at the same snapshots:
-# 0.545, 0.590, 0.578, 0.550, 0.634, 0.660; their start 0.569). So far the draw, not the recipe,
-# made the shipped policy's 1.25-1.5e6 peak: this one falls below its start from 7.5e5 on while
-# its M_cdr falls the same way (0.212 -> 0.187). Left: 1.75e6 and 2e6, then the best on 504-513.
+# Result (2e6 steps, 5,393 s, beside the boards, bench/placement.py and CI): seeds 502-503, 2 x 500
+# (success / collision %, M_cdr, F) every 2.5e5: 91.5 / 8.2, 0.212, 0.617; 91.2 / 8.5, 0.199,
+# 0.612; 89.2 / 10.5, 0.199, 0.530; 90.1 / 9.7, 0.195, 0.560; 90.3 / 9.6, 0.190, 0.565; 88.9 /
+# 11.0, 0.187, 0.513; 89.9 / 9.8, 0.195, 0.558; 90.9 / 8.9, 0.193, 0.596 (seed 0's run at the
+# same snapshots: 0.545, 0.590, 0.578, 0.550, 0.634, 0.660, 0.572, 0.607; their start 0.569).
+# Seeds 504-513, 10 x 500, the best (+2.5e5): 91.0 / 8.9 %, 0.205, F 0.594 ± 0.043; mean F over
+# 502-513 0.598, below the shipped 0.637: NOT SHIPPED. The shipped policy's 1.25-1.5e6 peak was
+# its draw's, not the recipe's: this draw stays at or below its start after 5e5 steps while its
+# M_cdr falls the same way (0.212 -> 0.193). The run is finished; no resume state is kept.
 name: probe_traj_high_floor_std05_lr1e5_seed1
 planner: intention_gru_traj
 scenario: high_density
