@@ -13,8 +13,7 @@
 # python training/resume.py restore probe_base_high_stdfloor_seed1 runs/probes/base_high_stdfloor_seed1,
 # then cp its checkpoints/last.pt to checkpoints/step_10000320.pt there).
 # Result (1e6 steps, 2,907 s, 2,061 s to the shipped snapshot; two runs at a time): seeds
-# 502-503, 2 x 500
-# (success / collision %, M_cdr, F) every 2.5e5: 90.5 / 8.9, 0.223, 0.605; 89.6 / 9.0, 0.233,
+# 502-503, 2 x 500 (success / collision %, M_cdr, F) every 2.5e5: 90.5 / 8.9, 0.223, 0.605; 89.6 / 9.0, 0.233,
 # 0.606; 91.9 / 7.4, 0.219, 0.678; 90.7 / 8.7, 0.229, 0.629 (its start, the shipped
 # intention_gru_high.pt then: 90.0 / 9.4, 0.221, 0.569). Seeds 504-513, 10 x 500, +7.5e5 (the
 # best): 92.2 / 7.2 %, M_cdr 0.214, F 0.688 ± 0.025 (its start 0.638). Mean F over 502-513:

@@ -14,10 +14,11 @@
 # Judged by the deterministic policy on held-out seeds 502-503 (2 x 500, every 2.5e5), the best
 # on 504-513 (10 x 500); never the leaderboard seeds 0-9.
 # Launch: crowdbench train training/probes/traj_high_disc05_stage.yaml --out runs/probes/traj_high_disc05_stage
-# (its start is not in git: the shipped run's state at 1.5e6 is remade on a fresh machine by
-# running traj_high_floor_std05_lr1e5.yaml, whose header says how, to its step_1500000.pt).
-# Result (1e6 steps, 2,926 s, 2,075 s to the shipped snapshot; two runs sharing the cores beside their scoring): seeds 502-503,
-# 2 x 500 (success / collision %, M_cdr, F) every 2.5e5: 90.7 / 8.8, 0.197, 0.618; 91.8 / 7.7,
+# (its start, traj_high_floor_std05_lr1e5.yaml's state at 1.5e6, is not in git: a fresh machine
+# makes a new draw of it by running that config, whose header says how, to its step_1500000.pt;
+# the same draw only where training repeats bit for bit, which across CPUs it need not).
+# Result (1e6 steps, 2,926 s, 2,075 s to the shipped snapshot; two runs at a time): seeds
+# 502-503, 2 x 500 (success / collision %, M_cdr, F) every 2.5e5: 90.7 / 8.8, 0.197, 0.618; 91.8 / 7.7,
 # 0.202, 0.663; 92.0 / 7.5, 0.190, 0.671; 91.2 / 8.3, 0.193, 0.642 (its start, the shipped
 # _Traj policy then: 92.5 / 7.4, 0.195, 0.660). Seeds 504-513, 10 x 500, +7.5e5 (the best):
 # 91.5 / 8.3 %, M_cdr 0.181, F 0.648 ± 0.044 (its start 0.632). Mean F over 502-513: 0.652
