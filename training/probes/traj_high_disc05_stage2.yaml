@@ -12,9 +12,12 @@
 # every 2.5e5), the best on 504-513 (10 x 500); shipped only if its mean F over 502-513 beats
 # the shipped policy's 0.652. Never the leaderboard seeds 0-9.
 # Launch: crowdbench train training/probes/traj_high_disc05_stage2.yaml --out runs/probes/traj_high_disc05_stage2
-# Result (finished, 2,108 s; nothing shipped): on 502-503 F 0.509, 0.618, 0.620, 0.633 at
-# +2.5e5 ... +1e6 against its start's 0.671, collisions 11.6 -> 8.2 % against 7.5 %
-# (planners/checkpoints/README.md, "Probe: a second draw of the stage").
+# Result: on 502-503 F 0.509, 0.618, 0.620, 0.633 at +2.5e5 ... +1e6 against its start's
+# 0.671; extended to 2e6 (the same command with --steps 2000000; 4,422 s in all), 0.607,
+# 0.691, 0.681, 0.708. +2e6 on 504-513: 92.9 / 7.0 %, F 0.695 against the shipped policy's
+# 0.648: a candidate, not shipped yet; its state is in training/resume/ (python
+# training/resume.py restore probe_traj_high_disc05_stage2 runs/probes/traj_high_disc05_stage2)
+# (planners/checkpoints/README.md, "Run: a second draw of the stage").
 name: probe_traj_high_disc05_stage2
 planner: intention_gru_traj
 scenario: high_density
