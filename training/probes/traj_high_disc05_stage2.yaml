@@ -15,8 +15,11 @@
 # Result: on 502-503 F 0.509, 0.618, 0.620, 0.633 at +2.5e5 ... +1e6 against its start's
 # 0.671; extended to 2e6 (the same command with --steps 2000000; 4,422 s in all), 0.607,
 # 0.691, 0.681, 0.708. +2e6 on 504-513: 92.9 / 7.0 %, F 0.695 against the shipped policy's
-# 0.648: a candidate, not shipped yet; its state is in training/resume/ (python
-# training/resume.py restore probe_traj_high_disc05_stage2 runs/probes/traj_high_disc05_stage2)
+# 0.648: shipped as planners/checkpoints/intention_gru_traj_high.pt (--export-from
+# step_2000160.pt). On the high_density board 92.8 / 7.1 %, F 0.691 (was 0.656). Its resume
+# state was kept in training/resume/ until shipped; git checkout 44348ff --
+# training/resume/probe_traj_high_disc05_stage2 brings it back (then python training/resume.py
+# restore probe_traj_high_disc05_stage2 runs/probes/traj_high_disc05_stage2) to go on from 2e6
 # (planners/checkpoints/README.md, "Run: a second draw of the stage").
 name: probe_traj_high_disc05_stage2
 planner: intention_gru_traj
@@ -43,6 +46,9 @@ reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.5, discomfort_offs
 min_std: 0.25             # m/s: the base run's floor, kept
 # Warm start: the shipped _Traj policy (its actor; its std kept); its steps count. A policy
 # file holds no critic: the critic's head starts fresh and trains alone for the first 6e4 steps.
+# That file is now this run's own result: to train the run again from its real start, first
+# put back the one it started from, git checkout b9c087c -- planners/checkpoints/intention_gru_traj_high.pt
+# (sha256 de556c38...; 12,250,560 steps, as the shipped JSON's init_steps say).
 init_from: planners/checkpoints/intention_gru_traj_high.pt
 critic_warmup_steps: 60000
 seed: 1                    # torch: initial weights and action samples (the first stage: 0)
