@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from crowdbench.cli_args import ALLOW_IMPORT_HELP, non_negative_int
+from crowdbench.provenance import short_commit
 from crowdbench.training.arguments import positive_int
 
 
@@ -32,5 +33,5 @@ def run(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"mismatch: {line}")
     status = "reproduced exactly" if not problems else f"{len(problems)} did not reproduce"
-    print(f"{checked} episodes replayed with code {code['commit'][:12]}: {status}")
+    print(f"{checked} episodes replayed with code {short_commit(code['commit'])}: {status}")
     return 1 if problems else 0

@@ -26,6 +26,7 @@ from typing import Any
 
 from crowdbench.metrics import EpisodeRecord, compute_metrics
 from crowdbench.outputs import out_folder
+from crowdbench.provenance import short_commit
 from crowdbench.results import ResultRecord, ResultsError
 from crowdbench.scoring import Summary, aggregate, score
 
@@ -249,8 +250,8 @@ def to_markdown(boards: Sequence[Board]) -> str:
         out.write(
             f"Mean ± standard deviation over seeds; seeds per row: {', '.join(map(str, seeds))}; "
             f"episodes per row: {', '.join(map(str, eps))}; tau_S = {b.tau_S}; scenario "
-            f"`{b.scenario_hash}`; code {', '.join(c[:12] for c in b.code)}. Best value of a "
-            "column in **bold**.\n\n"
+            f"`{b.scenario_hash}`; code {', '.join(short_commit(c) for c in b.code)}. "
+            "Best value of a column in **bold**.\n\n"
         )
         out.write("| Method | Trained on | " + " | ".join(c.header for c in cols) + " |\n")
         out.write("|---|---|" + "---:|" * len(cols) + "\n")

@@ -17,6 +17,16 @@ from crowdbench.version import __version__
 RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
 
 
+def short_commit(commit: str) -> str:
+    """A commit as boards and messages print it: 12 hex digits, keeping a ``+dirty`` mark.
+
+    Cutting ``abc...+dirty`` to its first 12 characters would drop the mark and make results
+    of uncommitted changes read as a clean commit's.
+    """
+    dirty = commit.endswith("+dirty")
+    return commit.removesuffix("+dirty")[:12] + ("+dirty" if dirty else "")
+
+
 def code_version(root: Path | None = None) -> dict[str, str]:
     """The package version and, where the code is a git checkout of crowdbench, its commit.
 

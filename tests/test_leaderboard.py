@@ -74,6 +74,18 @@ def test_mixed_code_versions_or_definitions_are_refused(tmp_path):
         lb.build_boards(other, manifest)
 
 
+def test_a_board_of_uncommitted_changes_says_so(tmp_path):
+    """The board's code line keeps '+dirty': cut to 12 characters it read as a clean commit."""
+    manifest = _manifest(tmp_path)
+    dirty = "0123456789abcdef0123456789abcdef01234567+dirty"
+    md = lb.to_markdown(lb.build_boards([_rec("a", 0, 0, "success", commit=dirty)], manifest))
+    assert "code 0123456789ab+dirty." in md
+    clean = lb.to_markdown(
+        lb.build_boards([_rec("a", 0, 0, "success", commit=dirty[:40])], manifest)
+    )
+    assert "code 0123456789ab." in clean
+
+
 def test_unknown_scenario_definition_is_an_error():
     with pytest.raises(ResultsError, match="not in any scenarios.json"):
         lb.build_boards([_rec("a", 0, 0, "success")], {})
