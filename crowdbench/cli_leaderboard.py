@@ -42,6 +42,13 @@ def run(args: argparse.Namespace) -> int:
     from crowdbench.charts import leaderboard_charts
 
     boards = leaderboard.build_boards(records, manifest, allow_mixed=args.allow_mixed)
+    lost = leaderboard.dropped_suites(boards, args.out)
+    if lost:
+        warn(
+            f"{args.out} held boards of {', '.join(lost)}, which these results do not hold: "
+            "they are left out of the boards written now (give every suite's results to keep "
+            "them)"
+        )
     paths = leaderboard.write(boards, args.out, extra_html=leaderboard_charts(boards))
     if not args.quiet:
         print(leaderboard.to_markdown(boards))

@@ -378,6 +378,21 @@ document.querySelectorAll('table.board').forEach(function(t){
 """
 
 
+def dropped_suites(boards: Sequence[Board], out: str | Path) -> list[str]:
+    """The suites on the board already in ``out`` (its ``leaderboard.json``) that ``boards`` lack.
+
+    :func:`write` replaces that board whole, so a board made from part of the results (one
+    suite played again on a fresh machine) would lose these. No board there, or one that does
+    not parse: none.
+    """
+    try:
+        old = json.loads((Path(out) / "leaderboard.json").read_text())
+        suites = {str(b["suite"]) for b in old}
+    except (OSError, ValueError, TypeError, KeyError):
+        return []
+    return sorted(suites - {b.suite for b in boards})
+
+
 def write(boards: Sequence[Board], out: str | Path, extra_html: str = "") -> list[Path]:
     """Write ``leaderboard.md``, ``leaderboard.csv``, ``leaderboard.html`` and a JSON summary."""
     out = out_folder(out)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -114,6 +115,14 @@ def test_run_then_leaderboard_end_to_end(tmp_path, capsys):
     assert "| orca_full |" in text and "| linear |" in text
     for name in ("leaderboard.md", "leaderboard.csv", "leaderboard.html", "leaderboard.json"):
         assert (tmp_path / "lb" / name).exists()
+    assert "warning" not in capsys.readouterr().err  # the same suites again: nothing lost
+    # a board of another suite in --out, as a fresh machine's partial remake would meet it
+    board = tmp_path / "lb" / "leaderboard.json"
+    board.write_text(json.dumps([*json.loads(board.read_text()), {"suite": "bottleneck"}]))
+    assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "held boards of bottleneck, which these results do not hold" in err
+    assert [b["suite"] for b in json.loads(board.read_text())] == ["low_density"]
 
 
 def test_train_export_from_a_missing_state_is_a_clear_error(tmp_path, capsys):
