@@ -267,6 +267,14 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     )
     with pytest.raises(ConfigError, match=r"step_1\.pt: no such training state \(nor "):
         train(config, snap, export_from="step_1.pt")
+    # a state of the run's extension (--steps 96) exports with that budget only, so that the
+    # JSON's config is the one that made it
+    with pytest.raises(ConfigError, match="at 96 steps, past the config's total_steps of 64"):
+        train(_tiny_config(tmp_path, snapshot_steps=40), snap, export_from="step_96.pt")
+    longer = train(
+        _tiny_config(tmp_path, snapshot_steps=40), snap, total_steps=96, export_from="step_96.pt"
+    )
+    assert json.loads(longer.with_suffix(".json").read_text())["config"]["total_steps"] == 96
 
     # the exported policy drives the robot of the PettingZoo env ...
     planner = IntentionGRU(checkpoint=str(path))

@@ -365,6 +365,13 @@ def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
     if not (out / PROGRESS).is_file():
         raise ConfigError(f"export_from: {out / PROGRESS} is missing: is {out} the run folder?")
     runner, env = load_state(cfg, state)
+    if runner.env_steps >= cfg.total_steps + cfg.num_envs * cfg.ppo.num_steps_per_env:
+        # the JSON's config must be the one that made the state: a run extended by --steps
+        raise ConfigError(
+            f"export_from: {state} is at {runner.env_steps:,} steps, past the config's "
+            f"total_steps of {cfg.total_steps:,}: the run was extended with --steps; give "
+            "the same --steps to export it"
+        )
     rows = [r for r in read_progress(out) if r["env_steps"] <= runner.env_steps]
     try:
         shown = state.resolve().relative_to(out.resolve())
