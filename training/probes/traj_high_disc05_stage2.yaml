@@ -16,10 +16,10 @@
 # 0.671; extended to 2e6 (the same command with --steps 2000000; 4,422 s in all), 0.607,
 # 0.691, 0.681, 0.708. +2e6 on 504-513: 92.9 / 7.0 %, F 0.695 against the shipped policy's
 # 0.648: shipped as planners/checkpoints/intention_gru_traj_high.pt (--export-from
-# step_2000160.pt). On the high_density board 92.8 / 7.1 %, F 0.691 (was 0.656). Its resume
-# state was kept in training/resume/ until shipped; git checkout 44348ff --
-# training/resume/probe_traj_high_disc05_stage2 brings it back (then python training/resume.py
-# restore probe_traj_high_disc05_stage2 runs/probes/traj_high_disc05_stage2) to go on from 2e6
+# step_2000160.pt, with --steps 2000000). On the high_density board 92.8 / 7.1 %, F 0.691
+# (was 0.656). Gone on to 2.5e6 after that (--steps 2500000): +2.5e6 scores 0.732 on 502-503 and 0.701 on
+# 504-513 (mean 0.706 over 502-513 against the shipped 0.697): a new candidate, not shipped;
+# its state is kept in training/resume/probe_traj_high_disc05_stage2/ again
 # (planners/checkpoints/README.md, "Run: a second draw of the stage").
 name: probe_traj_high_disc05_stage2
 planner: intention_gru_traj
