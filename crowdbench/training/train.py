@@ -227,7 +227,7 @@ def train(
         print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
     elif cfg.init_from is not None:
         warm_start(runner, Path(cfg.init_from), out, cfg.planner, cfg.warm_start_std)
-    batch = cfg.num_envs * cfg.ppo.num_steps_per_env
+    batch = iteration_steps(cfg)
     iterations = max(1, math.ceil(cfg.total_steps / batch))
     log = ProgressLog(out / PROGRESS, runner.iterations_done)
     last_save = time.monotonic()
@@ -351,6 +351,11 @@ def amend_schedule(out: Path, saved: dict[str, Any], cfg: TrainConfig, trained: 
     print(f"{out}: from {trained} steps on, learning rates {entry['learning_rate_steps']}")
 
 
+def iteration_steps(cfg: TrainConfig) -> int:
+    """Environment steps of one PPO iteration: every env's rollout of ``num_steps_per_env``."""
+    return cfg.num_envs * cfg.ppo.num_steps_per_env
+
+
 def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
     """Export the policy of training state ``state`` of the run in ``out`` (see :func:`train`)."""
     from crowdbench.training.curves import read_progress
@@ -365,7 +370,7 @@ def _export_state(cfg: TrainConfig, out: Path, state: Path) -> Path:
     if not (out / PROGRESS).is_file():
         raise ConfigError(f"export_from: {out / PROGRESS} is missing: is {out} the run folder?")
     runner, env = load_state(cfg, state)
-    if runner.env_steps >= cfg.total_steps + cfg.num_envs * cfg.ppo.num_steps_per_env:
+    if runner.env_steps >= cfg.total_steps + iteration_steps(cfg):
         # the JSON's config must be the one that made the state: a run extended by --steps
         raise ConfigError(
             f"export_from: {state} is at {runner.env_steps:,} steps, past the config's "
