@@ -18,9 +18,13 @@
 # 0.648: shipped as planners/checkpoints/intention_gru_traj_high.pt (--export-from
 # step_2000160.pt, with --steps 2000000). On the high_density board 92.8 / 7.1 %, F 0.691
 # (was 0.656). Gone on to 2.5e6 after that (--steps 2500000): +2.5e6 scores 0.732 on 502-503 and 0.701 on
-# 504-513 (mean 0.706 over 502-513 against the shipped 0.697): a new candidate, not shipped;
-# its state is kept in training/resume/probe_traj_high_disc05_stage2/ again
-# (planners/checkpoints/README.md, "Run: a second draw of the stage").
+# 504-513 (mean 0.706 over 502-513 against the shipped 0.697), shipped in its place
+# (--export-from step_2500320.pt, with --steps 2500000); on the boards 91.7 / 8.0 %, F 0.653
+# on high_density (below the +2e6 one's 0.691) and 0.779 on low_density (above its 0.770).
+# Gone on to 3e6 (--steps 3000000; 5,785 s in all): +2.75e6 0.723 and +3e6 0.675 on
+# 502-503, no new candidate; the run ends there (planners/checkpoints/README.md, "Run: a
+# second draw of the stage"). Its 2.5e6 state: git checkout 1bec085 --
+# training/resume/probe_traj_high_disc05_stage2.
 name: probe_traj_high_disc05_stage2
 planner: intention_gru_traj
 scenario: high_density
