@@ -1,0 +1,95 @@
+"""training/compare.py: the replacement rule as a command, on per-seed evaluation lines."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from conftest import load_script
+
+
+def _module():
+    return load_script("training/compare.py")
+
+
+def _write(run: Path, state: str, fs: dict[int, float], episodes: int = 500) -> None:
+    run.mkdir(parents=True, exist_ok=True)
+    with open(run / "evaluations.jsonl", "a") as out:
+        for seed, f in fs.items():
+            row = {"state": state, "seed": seed, "episodes": episodes, "F": f, "collision": 0.07}
+            out.write(json.dumps(row) + "\n")
+
+
+def test_paired_difference_and_its_standard_error():
+    cmp = _module()
+    mean, sd, se = cmp.paired([0.7, 0.8, 0.9], [0.6, 0.8, 0.7])
+    assert mean == pytest.approx(0.1)  # differences 0.1, 0.0, 0.2
+    assert sd == pytest.approx(0.1)
+    assert se == pytest.approx(0.1 / 3**0.5)
+    with pytest.raises(ValueError, match="two seeds"):
+        cmp.paired([0.7], [0.6])
+
+
+def test_the_rule_wants_two_standard_errors_of_lead():
+    cmp = _module()
+    assert cmp.replaces(0.016, 0.008)
+    assert not cmp.replaces(0.015, 0.008)
+    assert not cmp.replaces(-0.02, 0.0)  # a loss never replaces, even at no spread
+    assert cmp.replaces(0.01, 0.008, margin=1.0)
+
+
+def test_a_lead_beyond_the_margin_replaces(tmp_path, capsys):
+    cmp = _module()
+    run = tmp_path / "run"
+    seeds = range(504, 524)
+    _write(run, "shipped.pt", {s: 0.70 + 0.01 * (s % 3) for s in seeds})
+    _write(run, "step_480.pt", {s: 0.73 + 0.01 * (s % 3) + 0.002 * (s % 2) for s in seeds})
+    code = cmp.main([str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "replaces the shipped policy" in out
+    assert "does not" not in out
+    assert "paired difference +0.031" in out
+
+
+def test_a_lead_within_the_noise_does_not(tmp_path, capsys):
+    cmp = _module()
+    run, other = tmp_path / "run", tmp_path / "other"
+    seeds = list(range(504, 524))
+    _write(other, "shipped.pt", {s: 0.70 for s in seeds})
+    # +0.05 on odd seeds, -0.04 on even ones: +0.005 on average, SE 0.010
+    _write(run, "step_480.pt", {s: 0.70 + (0.05 if s % 2 else -0.04) for s in seeds})
+    code = cmp.main(
+        [
+            str(run),
+            "--challenger",
+            "step_480.pt",
+            "--shipped",
+            "shipped.pt",
+            "--shipped-from",
+            str(other),
+        ]
+    )
+    assert code == 1
+    assert "does not replace" in capsys.readouterr().out
+
+
+def test_missing_seeds_are_named_with_the_command_that_scores_them(tmp_path, capsys):
+    cmp = _module()
+    run = tmp_path / "run"
+    _write(run, "shipped.pt", {s: 0.7 for s in range(504, 524)})
+    _write(run, "step_480.pt", {s: 0.7 for s in [*range(504, 510), 512, *range(515, 524)]})
+    _write(run, "step_480.pt", {s: 0.7 for s in range(510, 512)}, episodes=100)  # not 500
+    code = cmp.main([str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "step_480.pt has no 500-episode line for seeds 510-511, 513-514" in err
+    assert "--seed 504 --seeds 20 --episodes 500 --state step_480.pt" in err
+
+
+def test_no_evaluations_file_is_a_clear_error(tmp_path, capsys):
+    cmp = _module()
+    code = cmp.main([str(tmp_path), "--challenger", "a.pt", "--shipped", "b.pt"])
+    assert code == 2
+    assert "evaluations.jsonl: no such file" in capsys.readouterr().err

@@ -1,0 +1,172 @@
+"""Whether a challenger replaces a shipped policy: the paired difference of ``F`` by seed.
+
+Run ``python training/compare.py RUN --challenger step_<steps>.pt --shipped NAME.pt``. Both
+policies' per-seed lines are read from ``RUN/evaluations.jsonl`` (``--shipped-from OTHER_RUN``
+reads the shipped policy's from another run's), as ``training/evaluate_snapshots.py --seed 504
+--seeds 20 --episodes 500 --state STATE --policy planners/checkpoints/NAME.pt`` writes them.
+It prints a line per seed (both ``F``, their difference, both collision rates), then the mean
+difference, its standard error over seeds and the verdict of the replacement rule
+(docs/definitions.md §6): the challenger replaces the shipped policy only when its mean ``F``
+over the 20 held-out seeds 504-523 is at least two standard errors of the paired difference
+higher. Exit status 0 when it does, 1 when it does not, 2 when a seed is missing (it names the
+seeds and the command that scores them).
+
+Pairing by seed takes out what the seeds share: a seed's ``F`` spreads by 0.05-0.1 about the
+mean over seeds for any policy, and two policies' spreads mostly move together, so the paired
+difference's standard error (about 0.008 for two snapshots of one run) is a fraction of either
+mean's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+EVALUATIONS = "evaluations.jsonl"
+FIRST_SEED, SEEDS = 504, 20  # the held-out seeds of the replacement rule: 504-523
+EPISODES = 500
+MARGIN = 2.0  # standard errors of the paired difference the challenger must lead by
+
+
+def per_seed(path: Path, state: str, episodes: int) -> dict[int, dict]:
+    """``seed -> line`` of ``state`` at ``episodes`` in an ``evaluations.jsonl``.
+
+    The last line wins: a state scored twice at one seed gives the same line (the play is
+    deterministic).
+    """
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file (training/evaluate_snapshots.py writes it)")
+    rows: dict[int, dict] = {}
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except ValueError:
+            continue  # a torn last line
+        if row.get("state") == state and row.get("episodes") == episodes:
+            rows[int(row["seed"])] = row
+    return rows
+
+
+def paired(challenger: Sequence[float], shipped: Sequence[float]) -> tuple[float, float, float]:
+    """The per-seed differences ``challenger - shipped``: mean, deviation and standard error.
+
+    The deviation is the sample's (``ddof`` 1); at least two seeds.
+    """
+    diff = np.asarray(challenger, dtype=float) - np.asarray(shipped, dtype=float)
+    if diff.size < 2:
+        raise ValueError("a paired difference needs at least two seeds")
+    sd = float(np.std(diff, ddof=1))
+    return float(diff.mean()), sd, sd / math.sqrt(diff.size)
+
+
+def replaces(mean: float, se: float, margin: float = MARGIN) -> bool:
+    """The rule: a lead of at least ``margin`` standard errors, and a lead at all."""
+    return mean > 0.0 and mean >= margin * se
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the per-seed comparison and the rule's verdict; the exit status says it."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path, help="the challenger's run folder")
+    parser.add_argument(
+        "--challenger", required=True, metavar="STATE", help="its state, e.g. step_1000320.pt"
+    )
+    parser.add_argument(
+        "--shipped",
+        required=True,
+        metavar="NAME",
+        help="the shipped policy's line name in evaluations.jsonl: its file name, "
+        "e.g. intention_gru_high.pt",
+    )
+    parser.add_argument(
+        "--shipped-from",
+        type=Path,
+        metavar="RUN",
+        help="the run folder whose evaluations.jsonl holds the shipped policy's lines "
+        "(default: the challenger's)",
+    )
+    parser.add_argument("--seed", type=int, default=FIRST_SEED, help="first held-out seed")
+    parser.add_argument("--seeds", type=int, default=SEEDS, help="held-out seeds from --seed on")
+    parser.add_argument("--episodes", type=int, default=EPISODES, help="episodes per seed")
+    parser.add_argument(
+        "--margin", type=float, default=MARGIN, help="standard errors the lead must reach"
+    )
+    args = parser.parse_args(argv)
+    if args.seeds < 2 or args.episodes < 1:
+        parser.error("--seeds must be at least 2 and --episodes at least 1")
+    seeds = list(range(args.seed, args.seed + args.seeds))
+    try:
+        new = per_seed(args.run / EVALUATIONS, args.challenger, args.episodes)
+        old = per_seed((args.shipped_from or args.run) / EVALUATIONS, args.shipped, args.episodes)
+    except FileNotFoundError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    missing = {
+        name: [s for s in seeds if s not in rows]
+        for name, rows in ((args.challenger, new), (args.shipped, old))
+    }
+    if any(missing.values()):
+        for name, absent in missing.items():
+            if absent:
+                print(
+                    f"error: {name} has no {args.episodes}-episode line for seeds "
+                    f"{_ranges(absent)}",
+                    file=sys.stderr,
+                )
+        print(
+            f"score them with: python training/evaluate_snapshots.py CONFIG --out RUN "
+            f"--seed {args.seed} --seeds {args.seeds} --episodes {args.episodes} "
+            f"--state {args.challenger} --policy planners/checkpoints/{args.shipped}",
+            file=sys.stderr,
+        )
+        return 2
+    print(
+        f"{args.challenger} against {args.shipped}: {args.episodes} episodes of each of seeds "
+        f"{seeds[0]}-{seeds[-1]}"
+    )
+    print(
+        f"{'seed':>5} {'F shipped':>10} {'F challenger':>13} {'difference':>11} "
+        f"{'collision shipped':>18} {'challenger':>11}"
+    )
+    for s in seeds:
+        print(
+            f"{s:>5} {old[s]['F']:>10.3f} {new[s]['F']:>13.3f} {new[s]['F'] - old[s]['F']:>+11.3f} "
+            f"{old[s]['collision']:>18.1%} {new[s]['collision']:>11.1%}"
+        )
+    f_old = [old[s]["F"] for s in seeds]
+    f_new = [new[s]["F"] for s in seeds]
+    mean, sd, se = paired(f_new, f_old)
+    print(
+        f"mean F: shipped {np.mean(f_old):.3f}, challenger {np.mean(f_new):.3f}; paired "
+        f"difference {mean:+.3f} ± {sd:.3f} a seed (standard error {se:.3f}, "
+        f"{args.margin:g} of them {args.margin * se:.3f})"
+    )
+    verdict = replaces(mean, se, args.margin)
+    print(
+        f"{'replaces' if verdict else 'does not replace'} the shipped policy "
+        f"(the rule: a lead of at least {args.margin:g} standard errors)"
+    )
+    return 0 if verdict else 1
+
+
+def _ranges(seeds: Sequence[int]) -> str:
+    """``[504, 505, 506, 510]`` -> ``504-506, 510`` (sorted seeds)."""
+    spans = []
+    start = prev = seeds[0]
+    for seed in seeds[1:]:
+        if seed != prev + 1:
+            spans.append((start, prev))
+            start = seed
+        prev = seed
+    spans.append((start, prev))
+    return ", ".join(f"{a}-{b}" if b != a else f"{a}" for a, b in spans)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
