@@ -461,9 +461,19 @@ def test_evaluate_snapshots_scores_every_state_of_a_run(tmp_path, monkeypatch, c
         ["last.pt", "64"],
         ["tiny_low.pt", "64"],
     ]
+    monkeypatch.setattr(sys, "argv", [*argv, "--policies-only", "--policy", str(policy)])
+    runpy.run_path(str(script), run_name="__main__")  # the policy alone, no state of the run
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[:2] for line in lines if ".pt " in line] == [["tiny_low.pt", "64"]]
+    monkeypatch.setattr(sys, "argv", [*argv, "--policies-only"])
+    with pytest.raises(SystemExit):
+        runpy.run_path(str(script), run_name="__main__")
+    assert "--policies-only takes --policy FILE" in capsys.readouterr().err
     logged = [json.loads(line) for line in (tmp_path / "run" / "evaluations.jsonl").open()]
-    assert logged[-1]["state"] == "tiny_low.pt" and logged[-1]["episodes"] == 2
-    assert logged[-1]["F"] == logged[-2]["F"]  # the same policy as last.pt, the same episodes
+    assert [r["state"] for r in logged[-3:]] == ["last.pt", "tiny_low.pt", "tiny_low.pt"]
+    assert logged[-1]["episodes"] == 2
+    # the same policy as last.pt, the same episodes
+    assert logged[-1]["F"] == logged[-2]["F"] == logged[-3]["F"]
     parts = ("F_saf", "F_suc", "F_comf", "F_traj", "F_effic")  # and what F is made of
     weights = (0.40, 0.25, 0.15, 0.12, 0.08)  # SPEC 4's
     line = logged[-1]

@@ -17,7 +17,8 @@ keeps with the run: a run that spans sessions keeps only the snapshots it may st
 the finalists of a 100-episode pass, played again on more episodes (``--episodes 500``) to
 choose among them with less noise. ``--policy FILE`` (repeatable) scores an exported policy
 the same way, the shipped one for instance, so that a new snapshot is compared with it on the
-same episodes; its line is named by the file, its steps read from the JSON beside it.
+same episodes; its line is named by the file, its steps read from the JSON beside it
+(``--policies-only``: those files alone, none of the run's states).
 ``--paths`` adds a line of path statistics per state (:func:`path_statistics`): how fast and
 how straight the robot goes, which tells a policy that stops or wanders from one that rushes,
 and what its ``M_cdr`` is made of (swerves of 20 degrees or more in a step, slow steps).
@@ -194,6 +195,11 @@ def main() -> None:
         metavar="FILE",
         help="also score this exported policy (.pt, e.g. the shipped one; repeatable)",
     )
+    parser.add_argument(
+        "--policies-only",
+        action="store_true",
+        help="score the --policy files alone, none of the run's states",
+    )
     args = parser.parse_args()
     if args.seeds < 1 or args.episodes < 1:
         parser.error("--seeds and --episodes must be at least 1")
@@ -202,7 +208,9 @@ def main() -> None:
     for policy_file in policies:
         if not policy_file.is_file():
             parser.error(f"--policy {policy_file}: no such file")
-    chosen = states(run)
+    if args.policies_only and (not policies or args.state):
+        parser.error("--policies-only takes --policy FILE and no --state")
+    chosen = [] if args.policies_only else states(run)
     if args.state:
         names = {p.name for p in chosen}
         missing = [name for name in args.state if name not in names]
