@@ -20,13 +20,14 @@ mean's.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from crowdbench.training.curves import read_json_lines
 
 EVALUATIONS = "evaluations.jsonl"
 FIRST_SEED, SEEDS = 504, 20  # the held-out seeds of the replacement rule: 504-523
@@ -43,11 +44,7 @@ def per_seed(path: Path, state: str, episodes: int) -> dict[int, dict]:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file (training/evaluate_snapshots.py writes it)")
     rows: dict[int, dict] = {}
-    for line in path.read_text().splitlines():
-        try:
-            row = json.loads(line)
-        except ValueError:
-            continue  # a torn last line
+    for row in read_json_lines(path):
         if row.get("state") == state and row.get("episodes") == episodes:
             rows[int(row["seed"])] = row
     return rows

@@ -26,10 +26,10 @@ def read_progress(logdir: str | Path) -> list[dict[str, Any]]:
     path = Path(logdir)
     if path.is_dir():
         path = path / "progress.jsonl"
-    return _json_lines(path)
+    return read_json_lines(path)
 
 
-def _json_lines(path: Path) -> list[dict[str, Any]]:
+def read_json_lines(path: Path) -> list[dict[str, Any]]:
     """The JSON lines of a log that a run appends to; a torn line is skipped."""
     rows = []
     for line in path.read_text().splitlines():
@@ -88,7 +88,7 @@ def evaluation_protocols(folder: str | Path) -> list[list[dict[str, Any]]]:
     path = Path(folder) / "evaluations.jsonl"
     if not path.is_file():
         return []
-    rows = [r for r in _json_lines(path) if r.get("steps") is not None]
+    rows = [r for r in read_json_lines(path) if r.get("steps") is not None]
     own = {r["steps"] for r in rows if _OWN_STATE.fullmatch(str(r.get("state", "")))}
     rows = [r for r in rows if r["steps"] in own]
     # (episodes, (first seed, last seed)) -> steps -> seed -> line; a field may be missing
