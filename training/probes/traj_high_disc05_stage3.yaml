@@ -10,6 +10,10 @@
 # policy, by training/compare.py; it replaces it only two standard errors of the paired
 # difference above it. Never the leaderboard seeds 0-9.
 # Launch: crowdbench train training/probes/traj_high_disc05_stage3.yaml --out runs/probes/traj_high_disc05_stage3
+# Result (2026-12-24, 5,991 s): on 502-503 F 0.501, 0.638, 0.679, 0.679, 0.693, 0.676 at +5e5 ... +3e6
+# (the shipped second draw: 0.732 there); its best, +2.5e6, on 504-523: F 0.665 against the shipped
+# policy's 0.693, paired -0.028 (standard error 0.013), M_cdr 0.193 against 0.208: it does not
+# replace it (planners/checkpoints/README.md, "Run: a third draw").
 name: probe_traj_high_disc05_stage3
 planner: intention_gru_traj
 scenario: high_density
