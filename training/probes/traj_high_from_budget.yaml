@@ -20,6 +20,11 @@
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
 # Launch: crowdbench train training/probes/traj_high_from_budget.yaml --out runs/probes/traj_high_from_budget
+# Result (2026-12-24, 2,660 s): on 502-503 F 0.680, 0.704, 0.700, 0.646, 0.689, 0.712 at +2.5e5 ... +1.5e6
+# (its start: 0.730; the shipped _traj(high): 0.732). Below its twin's best (seed 1, +7.5e5), which was
+# level with the shipped _traj(high) on 504-523 (F 0.695 against 0.693, paired +0.002, standard error
+# 0.010): nothing shipped (planners/checkpoints/README.md, "Run: _Traj forked from the shipped base
+# policy's budget run").
 name: probe_traj_high_from_budget
 planner: intention_gru_traj
 scenario: high_density

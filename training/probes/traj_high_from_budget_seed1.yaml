@@ -20,6 +20,11 @@
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
 # Launch: crowdbench train training/probes/traj_high_from_budget_seed1.yaml --out runs/probes/traj_high_from_budget_seed1
+# Result (2026-12-24, 2,641 s): on 502-503 F 0.719, 0.715, 0.720, 0.712, 0.709, 0.680 at +2.5e5 ... +1.5e6
+# (its start: 0.730; the shipped _traj(high): 0.732). Its best, +7.5e5, on 504-523: F 0.695 against the
+# shipped _traj(high)'s 0.693, paired +0.002 (standard error 0.010), M_cdr 0.202 against 0.208, and
+# against its start (0.718, M_cdr 0.229) -0.023 (0.0065): it does not replace it (planners/checkpoints/
+# README.md, "Run: _Traj forked from the shipped base policy's budget run").
 name: probe_traj_high_from_budget_seed1
 planner: intention_gru_traj
 scenario: high_density
