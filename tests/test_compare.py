@@ -13,11 +13,19 @@ def _module():
     return load_script("training/compare.py")
 
 
-def _write(run: Path, state: str, fs: dict[int, float], episodes: int = 500) -> None:
+def _write(
+    run: Path,
+    state: str,
+    fs: dict[int, float],
+    episodes: int = 500,
+    mcdr: dict[int, float] | None = None,
+) -> None:
     run.mkdir(parents=True, exist_ok=True)
     with open(run / "evaluations.jsonl", "a") as out:
         for seed, f in fs.items():
             row = {"state": state, "seed": seed, "episodes": episodes, "F": f, "collision": 0.07}
+            if mcdr is not None:
+                row["M_cdr"] = mcdr[seed]
             out.write(json.dumps(row) + "\n")
 
 
@@ -93,3 +101,61 @@ def test_no_evaluations_file_is_a_clear_error(tmp_path, capsys):
     code = cmp.main([str(tmp_path), "--challenger", "a.pt", "--shipped", "b.pt"])
     assert code == 2
     assert "evaluations.jsonl: no such file" in capsys.readouterr().err
+
+
+def test_the_smoothness_tie_break_wants_no_loss_and_two_standard_errors_less_curvature():
+    cmp = _module()
+    assert cmp.smoother(0.0, -0.006, 0.0014)  # level on F, 4 standard errors smoother
+    assert cmp.smoother(0.002, -0.003, 0.0015)  # exactly two standard errors
+    assert not cmp.smoother(-0.001, -0.02, 0.001)  # smoother, but some F lost
+    assert not cmp.smoother(0.01, -0.002, 0.0015)  # F kept, smoother within the noise
+    assert not cmp.smoother(0.01, 0.004, 0.0)  # rougher never passes
+
+
+def _tie(run: Path, challenger_mcdr: float) -> None:
+    seeds = range(504, 524)
+    # F: +0.05 on odd seeds, -0.04 on even ones, +0.005 on average (SE 0.010): no lead
+    _write(run, "shipped.pt", {s: 0.70 for s in seeds}, mcdr={s: 0.21 for s in seeds})
+    _write(
+        run,
+        "step_480.pt",
+        {s: 0.70 + (0.05 if s % 2 else -0.04) for s in seeds},
+        mcdr={s: challenger_mcdr + 0.001 * (s % 3) for s in seeds},
+    )
+
+
+def test_a_smoother_challenger_level_on_f_replaces_only_under_the_tie_break(tmp_path, capsys):
+    cmp = _module()
+    run = tmp_path / "run"
+    _tie(run, 0.200)
+    args = [str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt"]
+    assert cmp.main(args) == 1  # the F rule alone: no lead
+    assert "M_cdr" not in capsys.readouterr().out
+    assert cmp.main([*args, "--smoothness"]) == 0
+    out = capsys.readouterr().out
+    assert "replaces the shipped policy (the _Traj tie-break" in out
+    assert "mean M_cdr: shipped 0.2100, challenger 0.2010; paired difference -0.0090" in out
+
+
+def test_the_tie_break_refuses_a_challenger_as_rough_as_the_shipped_one(tmp_path, capsys):
+    cmp = _module()
+    run = tmp_path / "run"
+    _tie(run, 0.209)  # 0.210 on average: level on M_cdr too
+    code = cmp.main(
+        [str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt", "--smoothness"]
+    )
+    assert code == 1
+    assert "does not replace the shipped policy (the _Traj tie-break" in capsys.readouterr().out
+
+
+def test_the_tie_break_needs_m_cdr_in_every_line(tmp_path, capsys):
+    cmp = _module()
+    run = tmp_path / "run"
+    _write(run, "shipped.pt", {s: 0.7 for s in range(504, 524)})
+    _write(run, "step_480.pt", {s: 0.7 for s in range(504, 524)})
+    code = cmp.main(
+        [str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt", "--smoothness"]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--smoothness needs M_cdr in every line; seeds 504-523 lack it" in err

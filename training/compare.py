@@ -11,6 +11,15 @@ over the 20 held-out seeds 504-523 is at least two standard errors of the paired
 higher. Exit status 0 when it does, 1 when it does not, 2 when a seed is missing (it names the
 seeds and the command that scores them).
 
+``--smoothness`` adds the tie-break for a policy trained with the curvature term (``_Traj``),
+fixed on 2026-12-24 before the candidates it was first applied to were scored: a challenger
+that does not lead by the margin replaces the shipped policy all the same when its mean ``F``
+is not below the shipped one's (a paired difference of at least 0) and its mean ``M_cdr`` is
+lower by at least two standard errors of the paired ``M_cdr`` difference. Smoothness is what
+such a policy is trained for, and ``F`` weighs it by 0.12 only (``F_traj``), so among policies
+that ``F`` cannot separate the smoother is the better ``_Traj`` policy; it never buys
+smoothness with ``F``.
+
 Pairing by seed takes out what the seeds share: a seed's ``F`` spreads by 0.05-0.1 about the
 mean over seeds for any policy, and two policies' spreads mostly move together, so the paired
 difference's standard error (about 0.008 for two snapshots of one run) is a fraction of either
@@ -67,6 +76,15 @@ def replaces(mean: float, se: float, margin: float = MARGIN) -> bool:
     return mean > 0.0 and mean >= margin * se
 
 
+def smoother(f_mean: float, mcdr_mean: float, mcdr_se: float, margin: float = MARGIN) -> bool:
+    """The ``_Traj`` tie-break: no loss of ``F`` on average, and less ``M_cdr`` by ``margin``.
+
+    ``f_mean`` and ``mcdr_mean`` are the paired differences challenger minus shipped, and
+    ``mcdr_se`` the standard error of the second.
+    """
+    return f_mean >= 0.0 and mcdr_mean < 0.0 and -mcdr_mean >= margin * mcdr_se
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the per-seed comparison and the rule's verdict; the exit status says it."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -93,6 +111,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=EPISODES, help="episodes per seed")
     parser.add_argument(
         "--margin", type=float, default=MARGIN, help="standard errors the lead must reach"
+    )
+    parser.add_argument(
+        "--smoothness",
+        action="store_true",
+        help="the challenger is trained with the curvature term (_Traj): a challenger level "
+        "on F replaces the shipped policy when it is smoother by the margin (M_cdr)",
     )
     args = parser.parse_args(argv)
     if args.seeds < 2 or args.episodes < 1:
@@ -123,18 +147,29 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    if args.smoothness:
+        lacking = [s for s in seeds if "M_cdr" not in new[s] or "M_cdr" not in old[s]]
+        if lacking:
+            print(
+                f"error: --smoothness needs M_cdr in every line; seeds {_ranges(lacking)} "
+                "lack it (score them again with training/evaluate_snapshots.py)",
+                file=sys.stderr,
+            )
+            return 2
     print(
         f"{args.challenger} against {args.shipped}: {args.episodes} episodes of each of seeds "
         f"{seeds[0]}-{seeds[-1]}"
     )
+    mcdr_head = f" {'M_cdr shipped':>14} {'challenger':>11}" if args.smoothness else ""
     print(
         f"{'seed':>5} {'F shipped':>10} {'F challenger':>13} {'difference':>11} "
-        f"{'collision shipped':>18} {'challenger':>11}"
+        f"{'collision shipped':>18} {'challenger':>11}{mcdr_head}"
     )
     for s in seeds:
+        mcdr = f" {old[s]['M_cdr']:>14.4f} {new[s]['M_cdr']:>11.4f}" if args.smoothness else ""
         print(
             f"{s:>5} {old[s]['F']:>10.3f} {new[s]['F']:>13.3f} {new[s]['F'] - old[s]['F']:>+11.3f} "
-            f"{old[s]['collision']:>18.1%} {new[s]['collision']:>11.1%}"
+            f"{old[s]['collision']:>18.1%} {new[s]['collision']:>11.1%}{mcdr}"
         )
     f_old = [old[s]["F"] for s in seeds]
     f_new = [new[s]["F"] for s in seeds]
@@ -145,10 +180,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{args.margin:g} of them {args.margin * se:.3f})"
     )
     verdict = replaces(mean, se, args.margin)
-    print(
-        f"{'replaces' if verdict else 'does not replace'} the shipped policy "
-        f"(the rule: a lead of at least {args.margin:g} standard errors)"
-    )
+    rule = f"the rule: a lead of at least {args.margin:g} standard errors"
+    if args.smoothness and not verdict:
+        c_old = [old[s]["M_cdr"] for s in seeds]
+        c_new = [new[s]["M_cdr"] for s in seeds]
+        c_mean, c_sd, c_se = paired(c_new, c_old)
+        print(
+            f"mean M_cdr: shipped {np.mean(c_old):.4f}, challenger {np.mean(c_new):.4f}; paired "
+            f"difference {c_mean:+.4f} ± {c_sd:.4f} a seed (standard error {c_se:.4f}, "
+            f"{args.margin:g} of them {args.margin * c_se:.4f})"
+        )
+        verdict = smoother(mean, c_mean, c_se, args.margin)
+        rule = (
+            f"the _Traj tie-break: F not below the shipped policy's and M_cdr lower by at "
+            f"least {args.margin:g} standard errors"
+        )
+    print(f"{'replaces' if verdict else 'does not replace'} the shipped policy ({rule})")
     return 0 if verdict else 1
 
 
