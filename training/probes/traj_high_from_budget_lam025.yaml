@@ -13,6 +13,12 @@
 #   git checkout 5bf0312 -- training/resume/probe_budget_base_high
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
+# Result (2026-12-24, 3,406 s): on 502-503 F 0.739, 0.717, 0.626 at +5e5, +1e6, +1.5e6 (M_cdr 0.229,
+# 0.224, 0.213; its start: 0.730, 0.230). Its best, +5e5, on 504-523: F 0.720 against the shipped
+# _traj(high)'s 0.693, paired +0.027 (standard error 0.006): it replaces it (shipped as
+# intention_gru_traj_high.pt); against its start (0.718, M_cdr 0.229) +0.002 (0.008), M_cdr -0.0007
+# (0.0010): as smooth as its base policy (planners/checkpoints/README.md, "Run: the same fork at a
+# smaller curvature scale").
 # Launch: crowdbench train training/probes/traj_high_from_budget_lam025.yaml --out runs/probes/traj_high_from_budget_lam025
 name: probe_traj_high_from_budget_lam025
 planner: intention_gru_traj

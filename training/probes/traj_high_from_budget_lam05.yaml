@@ -13,6 +13,10 @@
 #   git checkout 5bf0312 -- training/resume/probe_budget_base_high
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
+# Result (2026-12-24, 3,451 s): on 502-503 F 0.686, 0.685, 0.679 at +5e5, +1e6, +1.5e6 (M_cdr 0.213,
+# 0.210, 0.223; its start: 0.730, 0.230; the lam_c 1 twin at the same steps: 0.704, 0.646, 0.712), below
+# the lam_c 0.25 twin's best, so not scored on 504-523; it ships nothing (planners/checkpoints/README.md,
+# "Run: the same fork at a smaller curvature scale").
 # Launch: crowdbench train training/probes/traj_high_from_budget_lam05.yaml --out runs/probes/traj_high_from_budget_lam05
 name: probe_traj_high_from_budget_lam05
 planner: intention_gru_traj
