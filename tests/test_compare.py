@@ -151,8 +151,10 @@ def test_the_tie_break_refuses_a_challenger_as_rough_as_the_shipped_one(tmp_path
 def test_the_tie_break_needs_m_cdr_in_every_line(tmp_path, capsys):
     cmp = _module()
     run = tmp_path / "run"
-    _write(run, "shipped.pt", {s: 0.7 for s in range(504, 524)})
-    _write(run, "step_480.pt", {s: 0.7 for s in range(504, 524)})
+    _write(
+        run, "shipped.pt", {s: 0.7 for s in range(504, 524)}, mcdr={s: 0.2 for s in range(504, 524)}
+    )
+    _write(run, "step_480.pt", {s: 0.7 for s in range(504, 524)})  # no M_cdr
     code = cmp.main(
         [str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt", "--smoothness"]
     )

@@ -171,25 +171,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{s:>5} {old[s]['F']:>10.3f} {new[s]['F']:>13.3f} {new[s]['F'] - old[s]['F']:>+11.3f} "
             f"{old[s]['collision']:>18.1%} {new[s]['collision']:>11.1%}{mcdr}"
         )
-    f_old = [old[s]["F"] for s in seeds]
-    f_new = [new[s]["F"] for s in seeds]
-    mean, sd, se = paired(f_new, f_old)
-    print(
-        f"mean F: shipped {np.mean(f_old):.3f}, challenger {np.mean(f_new):.3f}; paired "
-        f"difference {mean:+.3f} ± {sd:.3f} a seed (standard error {se:.3f}, "
-        f"{args.margin:g} of them {args.margin * se:.3f})"
-    )
+    mean, se = _summary("F", [old[s]["F"] for s in seeds], [new[s]["F"] for s in seeds], 3, args)
     verdict = replaces(mean, se, args.margin)
     rule = f"the rule: a lead of at least {args.margin:g} standard errors"
     if args.smoothness and not verdict:
         c_old = [old[s]["M_cdr"] for s in seeds]
-        c_new = [new[s]["M_cdr"] for s in seeds]
-        c_mean, c_sd, c_se = paired(c_new, c_old)
-        print(
-            f"mean M_cdr: shipped {np.mean(c_old):.4f}, challenger {np.mean(c_new):.4f}; paired "
-            f"difference {c_mean:+.4f} ± {c_sd:.4f} a seed (standard error {c_se:.4f}, "
-            f"{args.margin:g} of them {args.margin * c_se:.4f})"
-        )
+        c_mean, c_se = _summary("M_cdr", c_old, [new[s]["M_cdr"] for s in seeds], 4, args)
         verdict = smoother(mean, c_mean, c_se, args.margin)
         rule = (
             f"the _Traj tie-break: F not below the shipped policy's and M_cdr lower by at "
@@ -197,6 +184,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     print(f"{'replaces' if verdict else 'does not replace'} the shipped policy ({rule})")
     return 0 if verdict else 1
+
+
+def _summary(
+    name: str,
+    shipped: Sequence[float],
+    challenger: Sequence[float],
+    digits: int,
+    args: argparse.Namespace,
+) -> tuple[float, float]:
+    """Print both means of ``name`` and their paired difference; return its mean and error."""
+    mean, sd, se = paired(challenger, shipped)
+    print(
+        f"mean {name}: shipped {np.mean(shipped):.{digits}f}, challenger "
+        f"{np.mean(challenger):.{digits}f}; paired difference {mean:+.{digits}f} ± "
+        f"{sd:.{digits}f} a seed (standard error {se:.{digits}f}, {args.margin:g} of them "
+        f"{args.margin * se:.{digits}f})"
+    )
+    return mean, se
 
 
 def _ranges(seeds: Sequence[int]) -> str:
