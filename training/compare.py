@@ -171,12 +171,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{s:>5} {old[s]['F']:>10.3f} {new[s]['F']:>13.3f} {new[s]['F'] - old[s]['F']:>+11.3f} "
             f"{old[s]['collision']:>18.1%} {new[s]['collision']:>11.1%}{mcdr}"
         )
-    mean, se = _summary("F", [old[s]["F"] for s in seeds], [new[s]["F"] for s in seeds], 3, args)
+    f_old, f_new = [old[s]["F"] for s in seeds], [new[s]["F"] for s in seeds]
+    mean, se = _summary("F", f_old, f_new, 3, args.margin)
     verdict = replaces(mean, se, args.margin)
     rule = f"the rule: a lead of at least {args.margin:g} standard errors"
     if args.smoothness and not verdict:
         c_old = [old[s]["M_cdr"] for s in seeds]
-        c_mean, c_se = _summary("M_cdr", c_old, [new[s]["M_cdr"] for s in seeds], 4, args)
+        c_mean, c_se = _summary("M_cdr", c_old, [new[s]["M_cdr"] for s in seeds], 4, args.margin)
         verdict = smoother(mean, c_mean, c_se, args.margin)
         rule = (
             f"the _Traj tie-break: F not below the shipped policy's and M_cdr lower by at "
@@ -191,15 +192,15 @@ def _summary(
     shipped: Sequence[float],
     challenger: Sequence[float],
     digits: int,
-    args: argparse.Namespace,
+    margin: float,
 ) -> tuple[float, float]:
     """Print both means of ``name`` and their paired difference; return its mean and error."""
     mean, sd, se = paired(challenger, shipped)
     print(
         f"mean {name}: shipped {np.mean(shipped):.{digits}f}, challenger "
         f"{np.mean(challenger):.{digits}f}; paired difference {mean:+.{digits}f} ± "
-        f"{sd:.{digits}f} a seed (standard error {se:.{digits}f}, {args.margin:g} of them "
-        f"{args.margin * se:.{digits}f})"
+        f"{sd:.{digits}f} a seed (standard error {se:.{digits}f}, {margin:g} of them "
+        f"{margin * se:.{digits}f})"
     )
     return mean, se
 
