@@ -3,7 +3,8 @@
 ``crowdbench run SUITE.yaml --planner orca --out runs/x``, ``crowdbench leaderboard runs/x
 --out leaderboards/x``, ``crowdbench planners``, ``crowdbench scenarios [list|validate]``,
 ``crowdbench verify``, ``crowdbench train CONFIG.yaml``, ``crowdbench export``, ``crowdbench
-render``, ``crowdbench collisions`` and ``crowdbench plot-training``: each is a module
+render``, ``crowdbench collisions``, ``crowdbench curvature`` and ``crowdbench plot-training``:
+each is a module
 ``crowdbench/cli_NAME.py`` with ``add_parser(sub)`` and ``run(args)``. A user error (bad flag,
 bad file, unknown planner) ends in one line on stderr and exit code 2, never in a traceback.
 """
@@ -18,6 +19,7 @@ from typing import Any, NoReturn, Protocol
 
 from crowdbench import (
     cli_collisions,
+    cli_curvature,
     cli_export,
     cli_leaderboard,
     cli_planners,
@@ -61,6 +63,7 @@ COMMANDS: dict[str, Command] = {  # in the order --help lists them
     "export": cli_export,
     "render": cli_render,
     "collisions": cli_collisions,
+    "curvature": cli_curvature,
     "plot-training": cli_plot_training,
 }
 

@@ -211,21 +211,29 @@ def merge_close_points(
         points: ``(N, 2)`` positions (m).
         merge_distance: merge radius (m), > 0.
     """
+    pts = _as_points(points)
+    return pts[kept_points(pts, merge_distance)]
+
+
+def kept_points(
+    points: np.ndarray | Sequence[Sequence[float]], merge_distance: float = MERGE_DISTANCE
+) -> np.ndarray:
+    """Indices of the points :func:`merge_close_points` keeps, in order (``(M,)`` ints)."""
     if not merge_distance > 0.0:
         raise ValueError(f"merge_distance: must be > 0 m, got {merge_distance!r}")
     pts = _as_points(points)
     if len(pts) < 2:
-        return pts.copy()
+        return np.arange(len(pts))
     steps = np.hypot(*np.diff(pts, axis=0).T)
     if (steps >= merge_distance).all():
-        return pts.copy()
+        return np.arange(len(pts))
     keep = [0]
     last = pts[0]
     for i in range(1, len(pts)):
         if math.hypot(pts[i, 0] - last[0], pts[i, 1] - last[1]) >= merge_distance:
             keep.append(i)
             last = pts[i]
-    return pts[keep]
+    return np.asarray(keep)
 
 
 def curvature(
