@@ -97,3 +97,36 @@ def bounded(kind: type, lo: float, hi: float) -> Any:
         return value
 
     return parse
+
+
+def add_selection(p: argparse.ArgumentParser) -> None:
+    """Add the results-reading commands' ``results``, ``--planner`` and ``--suite``."""
+    p.add_argument("results", nargs="+", help="results.jsonl files or folders holding them")
+    p.add_argument("--planner", action="append", default=[], metavar="LABEL",
+                   help="only this planner (its label in the results; repeatable)")  # fmt: skip
+    p.add_argument("--suite", action="append", default=[], metavar="NAME",
+                   help="only this suite (repeatable)")  # fmt: skip
+
+
+def selected(records: list[Any], args: argparse.Namespace) -> dict[tuple[str, str], list[Any]]:
+    """The records :func:`add_selection`'s arguments ask for, by ``(suite, planner)``, in order.
+
+    Raises:
+        ConfigError: a suite or planner asked for is not in the results, or no record is left.
+    """
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for r in records:
+        if (not args.suite or r["suite"] in args.suite) and (
+            not args.planner or r["planner"] in args.planner
+        ):
+            groups.setdefault((r["suite"], r["planner"]), []).append(r)
+    for name, asked, known in (
+        ("--suite", args.suite, {s for s, _ in groups}),
+        ("--planner", args.planner, {p for _, p in groups}),
+    ):
+        missing = sorted(set(asked) - known)
+        if missing:
+            raise ConfigError(f"{name} {', '.join(missing)}: not in the results")
+    if not groups:
+        raise ConfigError(f"{', '.join(args.results)}: no episodes")
+    return dict(sorted(groups.items()))

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from crowdbench.cli_args import ALLOW_IMPORT_HELP
+from crowdbench.cli_args import ALLOW_IMPORT_HELP, add_selection, selected
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -20,11 +20,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "collisions", help="replay the collisions with humans and say how they came about"
     )
-    p.add_argument("results", nargs="+", help="results.jsonl files or folders holding them")
-    p.add_argument("--planner", action="append", default=[], metavar="LABEL",
-                   help="only this planner (its label in the results; repeatable)")  # fmt: skip
-    p.add_argument("--suite", action="append", default=[], metavar="NAME",
-                   help="only this suite (repeatable)")  # fmt: skip
+    add_selection(p)
     p.add_argument("--allow-import", action="append", default=[], metavar="NAME",
                    help=ALLOW_IMPORT_HELP)  # fmt: skip
     return p
@@ -34,29 +30,14 @@ def run(args: argparse.Namespace) -> int:
     """Run ``crowdbench collisions``: one line per suite and planner; exit 0."""
     import sys
 
-    from crowdbench.config import ConfigError
     from crowdbench.contacts import contact_statistics, describe, hit_a_human, replay_contacts
     from crowdbench.registry import only_registered
     from crowdbench.results import collect
 
     records, manifest = collect(args.results)
-    groups: dict[tuple[str, str], list[Any]] = {}  # (suite, planner) -> its records
-    for r in records:
-        if (not args.suite or r["suite"] in args.suite) and (
-            not args.planner or r["planner"] in args.planner
-        ):
-            groups.setdefault((r["suite"], r["planner"]), []).append(r)
-    for name, asked, known in (
-        ("--suite", args.suite, {s for s, _ in groups}),
-        ("--planner", args.planner, {p for _, p in groups}),
-    ):
-        missing = sorted(set(asked) - known)
-        if missing:
-            raise ConfigError(f"{name} {', '.join(missing)}: not in the results")
-    if not groups:
-        raise ConfigError(f"{', '.join(args.results)}: no episodes")
+    groups = selected(records, args)
     with only_registered(args.allow_import):
-        for (suite, planner), mine in sorted(groups.items()):
+        for (suite, planner), mine in groups.items():
             hits = sum(map(hit_a_human, mine))
             contacts, differed = replay_contacts(mine, manifest, progress=True)
             line = (
