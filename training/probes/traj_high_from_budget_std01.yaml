@@ -22,6 +22,9 @@
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
 # Launch: crowdbench train training/probes/traj_high_from_budget_std01.yaml --out runs/probes/traj_high_from_budget_std01
+# Result (2026-12-24): stopped at 756,960 steps, the term not moving (-0.04 a step in the training
+# episodes throughout); at +5e5 on 502-503 M_cdr 0.231, F 0.717 (its start: 0.230, 0.730). Followed by
+# traj_high_from_budget_std01_kl.yaml, the same under the KL-adaptive rate.
 name: probe_traj_high_from_budget_std01
 planner: intention_gru_traj
 scenario: high_density
