@@ -19,6 +19,15 @@
 #   python training/resume.py restore probe_budget_traj_low runs/probes/budget_traj_low
 #   git rm -rq --cached training/resume/probe_budget_traj_low && rm -r training/resume/probe_budget_traj_low
 # Launch: crowdbench train training/probes/traj_high_from_traj_low.yaml --out runs/probes/traj_high_from_traj_low
+# Result (2026-12-24, 1,708 s beside one other run): on 502-503 (success / collision %, M_cdr, F) the
+# start 76.1 / 23.8, 0.200, 0.312; +2.5e5 64.6 / 29.7, 0.287, 0.296; +5e5 78.7 / 19.6, 0.223, 0.348;
+# +7.5e5 85.5 / 13.3, 0.186, 0.439; +1e6 89.2 / 9.9, 0.181, 0.570; the end (+1,249,920) 90.5 / 9.0,
+# 0.183, 0.610 (the shipped _traj(high): 94.2 / 5.5, 0.229, 0.739): below the shipped policy,
+# smoother than any high-density policy, still climbing. Its end state is kept as
+# checkpoints/step_1249920.pt.
+# Extension past the budget (a probe of what more steps give; shippable only once every lineage
+# has as many): crowdbench train training/probes/traj_high_from_traj_low.yaml --out
+# runs/probes/traj_high_from_traj_low --steps 5999360 (to 20,000,000 with its warm starts).
 name: probe_traj_high_from_traj_low
 planner: intention_gru_traj
 scenario: high_density
