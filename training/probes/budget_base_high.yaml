@@ -14,6 +14,10 @@
 # The start file is the shipped policy at 3e13cb4: if this run's result is shipped, put the
 # start back first with git show 3e13cb4:planners/checkpoints/intention_gru_high.pt > planners/checkpoints/intention_gru_high.pt
 # Launch: crowdbench train training/probes/budget_base_high.yaml --out runs/probes/budget_base_high
+# Extension past the budget, toward the published 2e7 for every lineage (2026-12-24, begun beside the
+# _Traj curriculum's own, traj_high_from_traj_low.yaml): crowdbench train
+# training/probes/budget_base_high.yaml --out runs/probes/budget_base_high --steps 9249440
+# (10,750,560 + 9,249,440 = 20,000,000). Its resume state: training/resume/probe_budget_base_high.
 name: probe_budget_base_high
 planner: intention_gru
 scenario: high_density

@@ -19,6 +19,9 @@
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
 # Launch: crowdbench train training/probes/traj_high_from_budget_std005_kl.yaml --out runs/probes/traj_high_from_budget_std005_kl
+# Result (2026-12-24): the rate sat at its 1e-5 floor throughout; stopped at 783,360 steps, its path
+# getting jerkier: +5e5 on 502-503 91.4 / 7.5 %, M_cdr 0.251, F 0.672 (its start: 0.230, 0.730).
+# Nothing shipped (planners/checkpoints/README.md, "Probes: the _Traj fork at a small action std").
 name: probe_traj_high_from_budget_std005_kl
 planner: intention_gru_traj
 scenario: high_density

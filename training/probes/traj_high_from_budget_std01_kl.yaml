@@ -19,6 +19,11 @@
 #   python training/resume.py restore probe_budget_base_high runs/probes/budget_base_high
 #   git rm -rq --cached training/resume/probe_budget_base_high && rm -r training/resume/probe_budget_base_high
 # Launch: crowdbench train training/probes/traj_high_from_budget_std01_kl.yaml --out runs/probes/traj_high_from_budget_std01_kl
+# Result (2026-12-24, 2,139 s): the rate sat at its 1e-5 floor in 95 % of the iterations. On 502-503
+# (success / collision %, M_cdr, F): +5e5 91.6 / 8.0, 0.219, 0.652; +1e6 89.9 / 9.7, 0.214, 0.577;
+# +1.5e6 86.0 / 12.9, 0.205, 0.464 (its start: 93.8 / 5.6, 0.230, 0.730): as smooth as the fork at
+# std 0.5 by its end, far less safe. Nothing shipped (planners/checkpoints/README.md, "Probes: the
+# _Traj fork at a small action std").
 name: probe_traj_high_from_budget_std01_kl
 planner: intention_gru_traj
 scenario: high_density

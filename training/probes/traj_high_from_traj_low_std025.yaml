@@ -15,6 +15,10 @@
 #   python training/resume.py restore probe_budget_traj_low runs/probes/budget_traj_low
 #   git rm -rq --cached training/resume/probe_budget_traj_low && rm -r training/resume/probe_budget_traj_low
 # Launch: crowdbench train training/probes/traj_high_from_traj_low_std025.yaml --out runs/probes/traj_high_from_traj_low_std025
+# Result (2026-12-24, beside the extension of traj_high_from_traj_low.yaml): on 502-503 +2.5e5 73.1 /
+# 22.8 %, M_cdr 0.269; +5e5 81.4 / 17.8, 0.193, F 0.368; +7.5e5 87.6 / 11.4, 0.178, 0.503; +1e6 89.7 /
+# 9.4, 0.175, 0.593; its end 89.5 / 9.7, 0.179, 0.579: where the 0.5 m/s run ended (0.610). Nothing
+# shipped (1,743 s).
 name: probe_traj_high_from_traj_low_std025
 planner: intention_gru_traj
 scenario: high_density
