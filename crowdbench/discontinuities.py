@@ -73,7 +73,7 @@ def window_contexts(
             f"positions {pts.shape} and distances {dist.shape}: expected (T+1, 2) and (T,)"
         )
     keep = kept_points(pts, MERGE_DISTANCE)
-    dk = curvature_changes(pts, MERGE_DISTANCE)
+    dk = curvature_changes(pts[keep], MERGE_DISTANCE)  # already merged: merging again keeps all
     n = len(dk)
     if n == 0:
         return np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
