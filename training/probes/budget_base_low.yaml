@@ -14,6 +14,10 @@
 # The start file is the shipped policy at 3e13cb4: if this run's result is shipped, put the
 # start back first with git show 3e13cb4:planners/checkpoints/intention_gru_low.pt > planners/checkpoints/intention_gru_low.pt
 # Launch: crowdbench train training/probes/budget_base_low.yaml --out runs/probes/budget_base_low
+# Extension past the budget, toward the published 2e7 for every lineage (2026-12-24, begun after
+# the two high-density lineages' own, budget_base_high.yaml and traj_high_from_traj_low.yaml): from
+# its end state at +5,250,240, crowdbench train training/probes/budget_base_low.yaml --out runs/probes/budget_base_low
+# --steps 9999680 (10,000,320 + 9,999,680 = 20,000,000).
 name: probe_budget_base_low
 planner: intention_gru
 scenario: low_density

@@ -14,6 +14,10 @@
 # The start file is the shipped policy at 3e13cb4: if this run's result is shipped, put the
 # start back first with git show 3e13cb4:planners/checkpoints/intention_gru_traj_low.pt > planners/checkpoints/intention_gru_traj_low.pt
 # Launch: crowdbench train training/probes/budget_traj_low.yaml --out runs/probes/budget_traj_low
+# Extension past the budget, toward the published 2e7 for every lineage (2026-12-24, begun after
+# the two high-density lineages' own, budget_base_high.yaml and traj_high_from_traj_low.yaml): from
+# its end state at +2,749,920, crowdbench train training/probes/budget_traj_low.yaml --out runs/probes/budget_traj_low
+# --steps 7499360 (12,500,640 + 7,499,360 = 20,000,000).
 name: probe_budget_traj_low
 planner: intention_gru_traj
 scenario: low_density
