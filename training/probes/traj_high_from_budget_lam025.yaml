@@ -20,6 +20,11 @@
 # (0.0010): as smooth as its base policy (planners/checkpoints/README.md, "Run: the same fork at a
 # smaller curvature scale").
 # Launch: crowdbench train training/probes/traj_high_from_budget_lam025.yaml --out runs/probes/traj_high_from_budget_lam025
+# Extension past the budget, toward the published 2e7 for every lineage (2026-12-24): this run is the
+# shipped intention_gru_traj_high.pt's lineage, so it goes on as the other four did (each budget run's
+# config, "Extension past the budget"), from its end state at +1,500,000: crowdbench train
+# training/probes/traj_high_from_budget_lam025.yaml --out runs/probes/traj_high_from_budget_lam025
+# --steps 6249440 (13,750,560 + 6,249,440 = 20,000,000).
 name: probe_traj_high_from_budget_lam025
 planner: intention_gru_traj
 scenario: high_density
