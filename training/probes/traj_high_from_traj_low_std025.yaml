@@ -11,8 +11,6 @@
 # high_density every 2.5e5 steps, the best on 504-523 (20 x 500) beside the shipped policy, by
 # training/compare.py --smoothness. Never the leaderboard seeds 0-9.
 # Start state, on a fresh clone (kept in git at 5bf0312):
-#   (training/resume/probe_budget_traj_low now holds that run's later state, its extension toward 2e7:
-#   move it aside first and put it back after)
 #   git checkout 5bf0312 -- training/resume/probe_budget_traj_low
 #   python training/resume.py restore probe_budget_traj_low runs/probes/budget_traj_low
 #   git rm -rq --cached training/resume/probe_budget_traj_low && rm -r training/resume/probe_budget_traj_low
