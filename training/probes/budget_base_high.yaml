@@ -18,7 +18,7 @@
 # _Traj curriculum's own, traj_high_from_traj_low.yaml): crowdbench train
 # training/probes/budget_base_high.yaml --out runs/probes/budget_base_high --steps 9249440
 # (10,750,560 + 9,249,440 = 20,000,000). Finished at 20,000,160 on 2026-12-24 with nothing to ship
-# (planners/checkpoints/README.md, "Runs: every lineage on toward the published 2e7"); its state
+# (planners/checkpoints/README.md, "Runs: every lineage on to the published 2e7"); its state
 # at 16,368,480 is in git at 618de32 (training/resume/probe_budget_base_high).
 name: probe_budget_base_high
 planner: intention_gru

@@ -17,7 +17,10 @@
 # Extension past the budget, toward the published 2e7 for every lineage (2026-12-24, begun after
 # the two high-density lineages' own, budget_base_high.yaml and traj_high_from_traj_low.yaml): from
 # its end state at +5,250,240, crowdbench train training/probes/budget_base_low.yaml --out runs/probes/budget_base_low
-# --steps 9999680 (10,000,320 + 9,999,680 = 20,000,000).
+# --steps 9999680 (10,000,320 + 9,999,680 = 20,000,000). Finished at 20,000,160 on 2026-12-24 with
+# nothing to ship (planners/checkpoints/README.md, "Runs: every lineage on to the published 2e7";
+# curves: training/curves/budget_base_low.png); its state at 15,250,560 is in git at 64602f9
+# (training/resume/probe_budget_base_low).
 name: probe_budget_base_low
 planner: intention_gru
 scenario: low_density

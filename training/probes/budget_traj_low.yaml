@@ -18,7 +18,7 @@
 # the two high-density lineages' own, budget_base_high.yaml and traj_high_from_traj_low.yaml): from
 # its end state at +2,749,920, crowdbench train training/probes/budget_traj_low.yaml --out runs/probes/budget_traj_low
 # --steps 7499360 (12,500,640 + 7,499,360 = 20,000,000). Finished at 20,000,160 on 2026-12-24 with
-# nothing to ship (planners/checkpoints/README.md, "Runs: every lineage on toward the published 2e7";
+# nothing to ship (planners/checkpoints/README.md, "Runs: every lineage on to the published 2e7";
 # curves: training/curves/budget_traj_low.png); its state at 18,488,160 is in git at 983cb3e
 # (training/resume/probe_budget_traj_low).
 name: probe_budget_traj_low

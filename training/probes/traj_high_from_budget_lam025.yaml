@@ -24,7 +24,10 @@
 # shipped intention_gru_traj_high.pt's lineage, so it goes on as the other four did (each budget run's
 # config, "Extension past the budget"), from its end state at +1,500,000: crowdbench train
 # training/probes/traj_high_from_budget_lam025.yaml --out runs/probes/traj_high_from_budget_lam025
-# --steps 6249440 (13,750,560 + 6,249,440 = 20,000,000).
+# --steps 6249440 (13,750,560 + 6,249,440 = 20,000,000). Finished at 20,000,160 on 2026-12-24 with
+# nothing to ship (planners/checkpoints/README.md, "Runs: every lineage on to the published 2e7";
+# curves: training/curves/traj_high_from_budget_lam025.png); its state at 15,907,200 is in git at
+# 77764df (training/resume/probe_traj_high_from_budget_lam025).
 name: probe_traj_high_from_budget_lam025
 planner: intention_gru_traj
 scenario: high_density

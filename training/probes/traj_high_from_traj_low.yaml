@@ -27,7 +27,11 @@
 # checkpoints/step_1249920.pt.
 # Extension past the budget (a probe of what more steps give; shippable only once every lineage
 # has as many): crowdbench train training/probes/traj_high_from_traj_low.yaml --out
-# runs/probes/traj_high_from_traj_low --steps 5999360 (to 20,000,000 with its warm starts).
+# runs/probes/traj_high_from_traj_low --steps 5999360 (to 20,000,000 with its warm starts). Finished
+# at 20,000,160 on 2026-12-24; its best, +5.25e6, ties the shipped policy on 504-523 and misses the
+# _Traj tie-break (planners/checkpoints/README.md, "Runs: every lineage on to the published 2e7";
+# curves: training/curves/traj_high_from_traj_low.png); its state with that snapshot's weights is in
+# git at 98f6d9c (training/resume/probe_traj_high_from_traj_low).
 name: probe_traj_high_from_traj_low
 planner: intention_gru_traj
 scenario: high_density
