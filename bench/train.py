@@ -22,7 +22,14 @@ The first line is the machine's own yardstick: one core's float32 matrix-product
 projection over a mini-batch's neighbour slots. The update is mostly such products (about
 55 % of its time), so the figures above follow this rate from machine to machine: the
 2,000 env-steps/s target was set on a machine whose network-only ceiling was about 2,400;
-on a 2.0 GHz AMD EPYC of 28 GFLOP/s the same code gives about 1,100 (ceiling 1,300).
+on a 2.0 GHz AMD EPYC of 28 GFLOP/s the same code gives about 1,100 (ceiling 1,300), and on
+one of 78 GFLOP/s 1,905 (ceiling 2,373, ratio 0.78; medians of ``--repeats 7 --iterations 4``,
+2026-12-24).
+
+``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
+adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and
+ceiling each swing by 20-30 % (the ratio more: the two are timed apart and swing apart), so
+figures to judge a target by are medians.
 
 ``--profile`` adds a cProfile of the env alone (top functions by own time).
 """
@@ -34,6 +41,7 @@ import contextlib
 import cProfile
 import io
 import pstats
+import statistics
 import time
 
 import torch
@@ -148,6 +156,17 @@ def profile_env(scenario: str, num_envs: int, steps: int = 60) -> str:
     return out.getvalue()
 
 
+def row(model: str, envs: str, r: dict[str, float]) -> str:
+    """One line of the table: a measurement's figures (or their medians)."""
+    return (
+        f"{model:>10} {envs:>5} {r['ppo']:>8.0f} {r['ceiling']:>8.0f} {r['ratio']:>6.2f}"
+        f" {100 * r['env_share']:>5.0f}% | {'':>11}{r['ppo_cpu']:>6.0f}"
+        f" {r['ceiling_cpu']:>7.0f} {r['ratio_cpu']:>5.2f} |"
+        f" {'':>19}{r['us_step_many']:>6.1f} {r['us_reset']:>6.1f}"
+        f" {r['us_observe']:>7.1f} {r['us_tensors']:>7.1f}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--models", default="cpu,published", help="model sizes")
@@ -161,8 +180,13 @@ def main() -> None:
     parser.add_argument(
         "--mini-batches", type=int, default=2, help="PPO mini-batches (docs/definitions.md §6: 2)"
     )
+    parser.add_argument(
+        "--repeats", type=int, default=1, help="measurements per size, then a row of medians"
+    )
     parser.add_argument("--profile", action="store_true", help="cProfile the env alone")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1, got {args.repeats}")
     rows, n_in, n_out = GEMM_SHAPE
     print(
         f"machine: {gemm_rate():.1f} GFLOP/s, one thread's float32 linear"
@@ -182,17 +206,23 @@ def main() -> None:
     for model in args.models.split(","):
         for n in (int(e) for e in args.envs.split(",")):
             its = args.iterations or ITERATIONS.get(model, 2)
-            r = measure(
-                model, args.scenario, n, its, args.threads, args.mini_batches, args.update_threads
-            )
-            print(
-                f"{model:>10} {n:>5} {r['ppo']:>8.0f} {r['ceiling']:>8.0f} {r['ratio']:>6.2f}"
-                f" {100 * r['env_share']:>5.0f}% | {'':>11}{r['ppo_cpu']:>6.0f}"
-                f" {r['ceiling_cpu']:>7.0f} {r['ratio_cpu']:>5.2f} |"
-                f" {'':>19}{r['us_step_many']:>6.1f} {r['us_reset']:>6.1f}"
-                f" {r['us_observe']:>7.1f} {r['us_tensors']:>7.1f}",
-                flush=True,
-            )
+            runs = []
+            for _ in range(args.repeats):
+                runs.append(
+                    measure(
+                        model,
+                        args.scenario,
+                        n,
+                        its,
+                        args.threads,
+                        args.mini_batches,
+                        args.update_threads,
+                    )
+                )
+                print(row(model, str(n), runs[-1]), flush=True)
+            if len(runs) > 1:
+                medians = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+                print(row(model, "med.", medians), flush=True)
     if args.profile:
         print(profile_env(args.scenario, int(args.envs.split(",")[0])))
 
