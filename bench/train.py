@@ -23,8 +23,8 @@ projection over a mini-batch's neighbour slots. The update is mostly such produc
 55 % of its time), so the figures above follow this rate from machine to machine: the
 2,000 env-steps/s target was set on a machine whose network-only ceiling was about 2,400;
 on a 2.0 GHz AMD EPYC of 28 GFLOP/s the same code gives about 1,100 (ceiling 1,300), and on
-one of 78 GFLOP/s 1,905 (ceiling 2,373, ratio 0.78; medians of ``--repeats 7 --iterations 4``,
-2026-12-24).
+one of 69-78 GFLOP/s 1,905 and 2,120 (ceiling 2,373 and 2,663, ratio 0.78 and 0.83: medians of
+``--repeats 7 --iterations 4``, twice within an hour on one machine, 2026-12-24).
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and
@@ -203,23 +203,15 @@ def main() -> None:
         f" | us per world-step: {'step':>6} {'reset':>6} {'observe':>7} {'tensors':>7}"
     )
     print(header)
+    settings = (args.threads, args.mini_batches, args.update_threads)
     for model in args.models.split(","):
         for n in (int(e) for e in args.envs.split(",")):
             its = args.iterations or ITERATIONS.get(model, 2)
             runs = []
             for _ in range(args.repeats):
-                runs.append(
-                    measure(
-                        model,
-                        args.scenario,
-                        n,
-                        its,
-                        args.threads,
-                        args.mini_batches,
-                        args.update_threads,
-                    )
-                )
-                print(row(model, str(n), runs[-1]), flush=True)
+                r = measure(model, args.scenario, n, its, *settings)
+                runs.append(r)
+                print(row(model, str(n), r), flush=True)
             if len(runs) > 1:
                 medians = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
                 print(row(model, "med.", medians), flush=True)
