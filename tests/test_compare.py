@@ -103,13 +103,15 @@ def test_no_evaluations_file_is_a_clear_error(tmp_path, capsys):
     assert "evaluations.jsonl: no such file" in capsys.readouterr().err
 
 
-def test_the_smoothness_tie_break_wants_no_loss_and_two_standard_errors_less_curvature():
+def test_the_smoothness_tie_break_wants_f_level_within_the_noise_and_less_curvature():
     cmp = _module()
-    assert cmp.smoother(0.0, -0.006, 0.0014)  # level on F, 4 standard errors smoother
-    assert cmp.smoother(0.002, -0.003, 0.0015)  # exactly two standard errors
-    assert not cmp.smoother(-0.001, -0.02, 0.001)  # smoother, but some F lost
-    assert not cmp.smoother(0.01, -0.002, 0.0015)  # F kept, smoother within the noise
-    assert not cmp.smoother(0.01, 0.004, 0.0)  # rougher never passes
+    assert cmp.smoother(0.0, 0.008, -0.006, 0.0014)  # level on F, 4 standard errors smoother
+    assert cmp.smoother(0.002, 0.008, -0.003, 0.0015)  # exactly two standard errors smoother
+    assert cmp.smoother(-0.004, 0.009, -0.04, 0.001)  # behind by under half a standard error
+    assert not cmp.smoother(-0.018, 0.009, -0.04, 0.001)  # behind by two: F has told them apart
+    assert not cmp.smoother(-0.025, 0.009, -0.04, 0.001)  # further behind
+    assert not cmp.smoother(0.01, 0.008, -0.002, 0.0015)  # F kept, smoother within the noise
+    assert not cmp.smoother(0.01, 0.008, 0.004, 0.0)  # rougher never passes
 
 
 def _tie(run: Path, challenger_mcdr: float) -> None:
@@ -161,3 +163,24 @@ def test_the_tie_break_needs_m_cdr_in_every_line(tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "--smoothness needs M_cdr in every line; seeds 504-523 lack it" in err
+
+
+def test_the_tie_break_takes_a_challenger_behind_within_the_noise_not_one_beyond_it(
+    tmp_path, capsys
+):
+    cmp = _module()
+    seeds = range(504, 524)
+    args = ["--challenger", "step_480.pt", "--shipped", "shipped.pt", "--smoothness"]
+    for name, step, expected in (("within", -0.005, 0), ("beyond", -0.03, 1)):
+        run = tmp_path / name
+        _write(run, "shipped.pt", {s: 0.70 for s in seeds}, mcdr={s: 0.21 for s in seeds})
+        # F: the shift plus +-0.04 by seed (standard error about 0.009), 0.04 less M_cdr
+        _write(
+            run,
+            "step_480.pt",
+            {s: 0.70 + step + (0.04 if s % 2 else -0.04) for s in seeds},
+            mcdr={s: 0.17 + 0.001 * (s % 3) for s in seeds},
+        )
+        assert cmp.main([str(run), *args]) == expected
+        out = capsys.readouterr().out
+        assert f"paired difference {step:+.3f}" in out

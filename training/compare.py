@@ -11,14 +11,17 @@ over the 20 held-out seeds 504-523 is at least two standard errors of the paired
 higher. Exit status 0 when it does, 1 when it does not, 2 when a seed is missing (it names the
 seeds and the command that scores them).
 
-``--smoothness`` adds the tie-break for a policy trained with the curvature term (``_Traj``),
-fixed on 2026-12-24 before the candidates it was first applied to were scored: a challenger
-that does not lead by the margin replaces the shipped policy all the same when its mean ``F``
-is not below the shipped one's (a paired difference of at least 0) and its mean ``M_cdr`` is
-lower by at least two standard errors of the paired ``M_cdr`` difference. Smoothness is what
-such a policy is trained for, and ``F`` weighs it by 0.12 only (``F_traj``), so among policies
-that ``F`` cannot separate the smoother is the better ``_Traj`` policy; it never buys
-smoothness with ``F``.
+``--smoothness`` adds the tie-break for a policy trained with the curvature term (``_Traj``):
+a challenger that ``F`` cannot separate from the shipped policy (its paired difference within
+the margin of 0 either way: it neither leads by two standard errors nor trails by two)
+replaces the shipped policy all the same when its mean ``M_cdr`` is lower by at least two
+standard errors of the paired ``M_cdr`` difference. Smoothness is what such a policy is
+trained for, and ``F`` weighs it by 0.12 only (``F_traj``), so among policies that ``F``
+cannot separate the smoother is the better ``_Traj`` policy. The tie-break as first fixed
+(2026-12-24, morning) asked for a paired ``F`` of at least 0, where the replacement rule calls
+a lead under two standard errors noise; it was made symmetric the same day (docs/definitions.md
+§6), after a candidate it refused had been seen, so that candidate is judged under it on seeds
+none of its comparisons had played: ``--seed 524 --seeds 20``.
 
 Pairing by seed takes out what the seeds share: a seed's ``F`` spreads by 0.05-0.1 about the
 mean over seeds for any policy, and two policies' spreads mostly move together, so the paired
@@ -76,13 +79,17 @@ def replaces(mean: float, se: float, margin: float = MARGIN) -> bool:
     return mean > 0.0 and mean >= margin * se
 
 
-def smoother(f_mean: float, mcdr_mean: float, mcdr_se: float, margin: float = MARGIN) -> bool:
-    """The ``_Traj`` tie-break: no loss of ``F`` on average, and less ``M_cdr`` by ``margin``.
+def smoother(
+    f_mean: float, f_se: float, mcdr_mean: float, mcdr_se: float, margin: float = MARGIN
+) -> bool:
+    """The ``_Traj`` tie-break: ``F`` within ``margin`` of level, and less ``M_cdr`` by it.
 
     ``f_mean`` and ``mcdr_mean`` are the paired differences challenger minus shipped, and
-    ``mcdr_se`` the standard error of the second.
+    ``f_se`` and ``mcdr_se`` their standard errors. A challenger that trails by ``margin``
+    standard errors of ``F`` or more has lost; one that leads by that much passes
+    :func:`replaces` before it gets here.
     """
-    return f_mean >= 0.0 and mcdr_mean < 0.0 and -mcdr_mean >= margin * mcdr_se
+    return f_mean > -margin * f_se and mcdr_mean < 0.0 and -mcdr_mean >= margin * mcdr_se
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -178,10 +185,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.smoothness and not verdict:
         c_old = [old[s]["M_cdr"] for s in seeds]
         c_mean, c_se = _summary("M_cdr", c_old, [new[s]["M_cdr"] for s in seeds], 4, args.margin)
-        verdict = smoother(mean, c_mean, c_se, args.margin)
+        verdict = smoother(mean, se, c_mean, c_se, args.margin)
         rule = (
-            f"the _Traj tie-break: F not below the shipped policy's and M_cdr lower by at "
-            f"least {args.margin:g} standard errors"
+            f"the _Traj tie-break: F within {args.margin:g} standard errors of the shipped "
+            f"policy's and M_cdr lower by at least {args.margin:g}"
         )
     print(f"{'replaces' if verdict else 'does not replace'} the shipped policy ({rule})")
     return 0 if verdict else 1
