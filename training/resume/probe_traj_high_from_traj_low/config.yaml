@@ -1,0 +1,61 @@
+name: probe_traj_high_from_traj_low
+planner: intention_gru_traj
+scenario: high_density
+model:
+  name: cpu_std05
+  edge_hidden: 32
+  attn_dim: 64
+  attn_heads: 2
+  spatial_dim: 64
+  robot_dim: 64
+  rh_attn_dim: 32
+  gru_embed: 32
+  gru_hidden: 64
+  gru_output: 64
+  head_hidden: 64
+  pred_steps: 5
+  pred_dt: 0.25
+  pad_value: 15.0
+  init_std: 0.5
+reward:
+  collision: -20.0
+  goal: 10.0
+  discomfort_distance: 0.5
+  discomfort_offset: -1.25
+  discomfort_slope: 2.5
+  progress: 2.0
+  w_smooth: 0.2
+  curvature_scale: 1.0
+seed: 0
+env_seed: 1000
+num_envs: 16
+total_steps: 1249920
+share_trunk: true
+checkpoint_minutes: 5.0
+snapshot_steps: 250000
+print_every: 50
+torch_threads: 1
+update_threads: 1
+ppo:
+  learning_rate: 0.0003
+  optimizer: rmsprop
+  rmsprop_alpha: 0.99
+  optimizer_eps: 1.0e-05
+  gamma: 0.99
+  lam: 0.95
+  max_grad_norm: 0.5
+  num_steps_per_env: 30
+  num_learning_epochs: 5
+  num_mini_batches: 2
+  clip_param: 0.2
+  value_loss_coef: 0.5
+  entropy_coef: 0.0
+  use_clipped_value_loss: true
+  schedule: fixed
+  desired_kl: 0.01
+  learning_rate_steps:
+    7000000: 1.0e-05
+critic_warmup_steps: 0
+init_from: runs/probes/budget_traj_low/checkpoints/step_1500000.pt
+warm_start_std: 0.5
+min_std: 0.25
