@@ -15,11 +15,18 @@
 # seeds 502-503 (2 x 500) of high_density every 5e5 steps, the best on 504-523 (20 x 500) beside
 # the shipped intention_gru_traj(high), by training/compare.py --smoothness. Never the leaderboard
 # seeds 0-9.
-# Start state: runs/probes/traj_high_from_traj_low/checkpoints/step_3500160.pt, kept in git with
-# this config (training/resume/probe_traj_high_from_traj_low/snapshots/): on a fresh clone, python
-# training/resume.py restore probe_traj_high_from_traj_low runs/probes/traj_high_from_traj_low.
+# Start state: runs/probes/traj_high_from_traj_low/checkpoints/step_3500160.pt, kept in git at
+# c1681db (training/resume/probe_traj_high_from_traj_low/snapshots/): on a fresh clone, git checkout
+# c1681db -- training/resume/probe_traj_high_from_traj_low, then python training/resume.py restore
+# probe_traj_high_from_traj_low runs/probes/traj_high_from_traj_low.
 # Launch: crowdbench train training/probes/traj_high_from_curriculum_lam025.yaml --out
 # runs/probes/traj_high_from_curriculum_lam025
+# Result (2026-12-24, 3,294 s beside its twin): on 502-503 (success / collision %, M_cdr, F) +5e5 92.5 / 7.1,
+# 0.177, 0.698; +1e6 92.6 / 7.0, 0.176, 0.711 (its best); +1.5e6 90.6 / 8.2, 0.172, 0.657; +2e6 91.7 / 7.3,
+# 0.181, 0.697; its end 92.4 / 7.1, 0.182, 0.699. On 504-523 its +1e6 is level with the shipped
+# _traj(high) (F 0.729 against 0.720, +0.009, SE 0.012) and smoother (M_cdr 0.177 against 0.228, SE
+# 0.0014): it replaced it by the _Traj tie-break and is the shipped intention_gru_traj_high.pt
+# (planners/checkpoints/README.md, "Probes: the curriculum forked at a smaller curvature scale").
 name: probe_traj_high_from_curriculum_lam025
 planner: intention_gru_traj
 scenario: high_density

@@ -15,11 +15,18 @@
 # seeds 502-503 (2 x 500) of high_density every 5e5 steps, the best on 504-523 (20 x 500) beside
 # the shipped intention_gru_traj(high), by training/compare.py --smoothness. Never the leaderboard
 # seeds 0-9.
-# Start state: runs/probes/traj_high_from_traj_low/checkpoints/step_3500160.pt, kept in git with
-# this config (training/resume/probe_traj_high_from_traj_low/snapshots/): on a fresh clone, python
-# training/resume.py restore probe_traj_high_from_traj_low runs/probes/traj_high_from_traj_low.
+# Start state: runs/probes/traj_high_from_traj_low/checkpoints/step_3500160.pt, kept in git at
+# c1681db (training/resume/probe_traj_high_from_traj_low/snapshots/): on a fresh clone, git checkout
+# c1681db -- training/resume/probe_traj_high_from_traj_low, then python training/resume.py restore
+# probe_traj_high_from_traj_low runs/probes/traj_high_from_traj_low.
 # Launch: crowdbench train training/probes/traj_high_from_curriculum_lam05.yaml --out
 # runs/probes/traj_high_from_curriculum_lam05
+# Result (2026-12-24, 3,314 s beside its twin): on 502-503 (success / collision %, M_cdr, F) +5e5 92.5 / 7.0,
+# 0.182, 0.701; +1e6 93.5 / 5.9, 0.177, 0.730 (its best); +1.5e6 91.9 / 7.1, 0.175, 0.705; +2e6 91.4 / 8.0,
+# 0.175, 0.670; its end 92.1 / 7.4, 0.173, 0.690. On 504-523 its +1e6 scores F 0.703 against the
+# shipped _traj(high)'s 0.720 (-0.017, SE 0.012) at M_cdr 0.175: it passes the symmetric tie-break
+# only, below its lam_c 0.25 twin, which was shipped (planners/checkpoints/README.md, "Probes: the
+# curriculum forked at a smaller curvature scale").
 name: probe_traj_high_from_curriculum_lam05
 planner: intention_gru_traj
 scenario: high_density
