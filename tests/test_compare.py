@@ -184,3 +184,49 @@ def test_the_tie_break_takes_a_challenger_behind_within_the_noise_not_one_beyond
         assert cmp.main([str(run), *args]) == expected
         out = capsys.readouterr().out
         assert f"paired difference {step:+.3f}" in out
+
+
+def _checkpoint(folder: Path, name: str, blob: bytes, steps: int) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / name).write_bytes(blob)
+    (folder / name).with_suffix(".json").write_text(json.dumps({"steps": steps}))
+    return folder / name
+
+
+def test_lines_of_a_policy_the_shipped_name_no_longer_holds_are_refused(tmp_path, capsys):
+    cmp = _module()
+    seeds = range(504, 524)
+    ckpts, run = tmp_path / "checkpoints", tmp_path / "run"
+    path = _checkpoint(ckpts, "shipped.pt", b"the policy shipped now", steps=500160)
+    # scored under the same name when the file held the policy before (2,500,320 steps)
+    run.mkdir()
+    with open(run / "evaluations.jsonl", "a") as out:
+        for s in seeds:
+            row = {"state": "shipped.pt", "seed": s, "episodes": 500, "F": 0.69, "collision": 0.07}
+            out.write(json.dumps({**row, "steps": 2500320}) + "\n")
+    _write(run, "step_480.pt", {s: 0.70 for s in seeds})
+    args = [str(run), "--challenger", "step_480.pt", "--shipped", "shipped.pt"]
+    assert cmp.main([*args, "--checkpoints", str(ckpts)]) == 2
+    err = capsys.readouterr().err
+    assert "are of another policy than" in err and "2500320 steps" in err
+    assert "shipped.pt has no 500-episode line for seeds 504-523" in err
+    # taken as they are, the old policy's lines: the challenger leads them
+    assert cmp.main([*args, "--checkpoints", str(ckpts), "--any-version"]) == 0
+    capsys.readouterr()
+    # the file's own lines, by its digest, count
+    with open(run / "evaluations.jsonl", "a") as out:
+        for s in seeds:
+            row = {"state": "shipped.pt", "seed": s, "episodes": 500, "F": 0.72, "collision": 0.06}
+            row.update(steps=500160, sha256=cmp.policy_digest(path))
+            out.write(json.dumps(row) + "\n")
+    assert cmp.main([*args, "--checkpoints", str(ckpts)]) == 1
+    assert "mean F: shipped 0.720" in capsys.readouterr().out
+
+
+def test_a_line_older_than_the_digest_counts_by_its_steps():
+    cmp = _module()
+    version = {"sha256": "0123456789abcdef", "steps": 500160}
+    assert cmp.of_version({"steps": 500160}, version)
+    assert not cmp.of_version({"steps": 2500320}, version)
+    assert not cmp.of_version({"steps": 500160, "sha256": "fedcba9876543210"}, version)
+    assert not cmp.of_version({"steps": None}, {"sha256": "0123456789abcdef", "steps": None})

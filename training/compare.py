@@ -23,6 +23,14 @@ a lead under two standard errors noise; it was made symmetric the same day (docs
 §6), after a candidate it refused had been seen, so that candidate is judged under it on seeds
 none of its comparisons had played: ``--seed 524 --seeds 20``.
 
+A shipped file's name outlives the policy in it: lines scored under that name before a new
+policy was shipped are of the old one. So when ``--shipped`` names a file in
+``planners/checkpoints/`` (``--checkpoints``), only its lines of that file's policy count: those
+with its digest (``sha256``, which ``training/evaluate_snapshots.py --policy`` records), or,
+in lines older than the digest, its steps (the JSON beside it). A seed whose lines are all of
+another version is missing, and the error says so and how to score it; ``--any-version``
+takes the lines as they are (to redo a comparison made before a checkpoint changed).
+
 Pairing by seed takes out what the seeds share: a seed's ``F`` spreads by 0.05-0.1 about the
 mean over seeds for any policy, and two policies' spreads mostly move together, so the paired
 difference's standard error (about 0.008 for two snapshots of one run) is a fraction of either
@@ -32,6 +40,7 @@ mean's.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Sequence
@@ -39,26 +48,51 @@ from pathlib import Path
 
 import numpy as np
 
-from crowdbench.training.curves import read_json_lines
+from crowdbench.training.curves import policy_digest, read_json_lines
 
 EVALUATIONS = "evaluations.jsonl"
 FIRST_SEED, SEEDS = 504, 20  # the held-out seeds of the replacement rule: 504-523
 EPISODES = 500
 MARGIN = 2.0  # standard errors of the paired difference the challenger must lead by
+CHECKPOINTS = Path(__file__).resolve().parent.parent / "planners" / "checkpoints"
 
 
-def per_seed(path: Path, state: str, episodes: int) -> dict[int, dict]:
+def shipped_version(checkpoints: Path, name: str) -> dict | None:
+    """``{"sha256", "steps"}`` of the policy file ``checkpoints/name``; ``None`` if absent.
+
+    ``steps`` comes from the JSON beside it (``None`` without one).
+    """
+    path = checkpoints / name
+    if not path.is_file():
+        return None
+    record = path.with_suffix(".json")
+    steps = json.loads(record.read_text()).get("steps") if record.is_file() else None
+    return {"sha256": policy_digest(path), "steps": steps}
+
+
+def of_version(row: dict, version: dict) -> bool:
+    """Whether evaluation line ``row`` is of the policy ``version`` identifies.
+
+    By the digest where the line has one; a line older than the digest by its steps.
+    """
+    if "sha256" in row:
+        return bool(row["sha256"] == version["sha256"])
+    return version["steps"] is not None and row.get("steps") == version["steps"]
+
+
+def per_seed(path: Path, state: str, episodes: int, version: dict | None = None) -> dict[int, dict]:
     """``seed -> line`` of ``state`` at ``episodes`` in an ``evaluations.jsonl``.
 
     The last line wins: a state scored twice at one seed gives the same line (the play is
-    deterministic).
+    deterministic). With ``version`` (:func:`shipped_version`), only the lines of that policy.
     """
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file (training/evaluate_snapshots.py writes it)")
     rows: dict[int, dict] = {}
     for row in read_json_lines(path):
         if row.get("state") == state and row.get("episodes") == episodes:
-            rows[int(row["seed"])] = row
+            if version is None or of_version(row, version):
+                rows[int(row["seed"])] = row
     return rows
 
 
@@ -120,6 +154,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--margin", type=float, default=MARGIN, help="standard errors the lead must reach"
     )
     parser.add_argument(
+        "--checkpoints",
+        type=Path,
+        default=CHECKPOINTS,
+        metavar="DIR",
+        help="where the shipped policy files are (default planners/checkpoints): the lines of "
+        "a --shipped file there count only if they are of the policy it holds now",
+    )
+    parser.add_argument(
+        "--any-version",
+        action="store_true",
+        help="take the --shipped lines as they are, whichever policy the name held when they "
+        "were scored",
+    )
+    parser.add_argument(
         "--smoothness",
         action="store_true",
         help="the challenger is trained with the curvature term (_Traj): a challenger level "
@@ -129,9 +177,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.seeds < 2 or args.episodes < 1:
         parser.error("--seeds must be at least 2 and --episodes at least 1")
     seeds = list(range(args.seed, args.seed + args.seeds))
+    version = None if args.any_version else shipped_version(args.checkpoints, args.shipped)
+    shipped_path = (args.shipped_from or args.run) / EVALUATIONS
     try:
         new = per_seed(args.run / EVALUATIONS, args.challenger, args.episodes)
-        old = per_seed((args.shipped_from or args.run) / EVALUATIONS, args.shipped, args.episodes)
+        old = per_seed(shipped_path, args.shipped, args.episodes, version)
+        if version is not None:
+            other = per_seed(shipped_path, args.shipped, args.episodes)
+            stale = sorted(s for s in seeds if s in other and s not in old)
+            if stale:
+                print(
+                    f"error: the {args.shipped} lines of seeds {_ranges(stale)} in "
+                    f"{shipped_path} are of another policy than "
+                    f"{args.checkpoints / args.shipped} holds now (sha256 {version['sha256']}, "
+                    f"{version['steps']} steps; theirs: {other[stale[0]].get('steps')} steps): "
+                    "they were scored before it was shipped (--any-version takes them)",
+                    file=sys.stderr,
+                )
     except FileNotFoundError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

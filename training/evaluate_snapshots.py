@@ -17,7 +17,8 @@ keeps with the run: a run that spans sessions keeps only the snapshots it may st
 the finalists of a 100-episode pass, played again on more episodes (``--episodes 500``) to
 choose among them with less noise. ``--policy FILE`` (repeatable) scores an exported policy
 the same way, the shipped one for instance, so that a new snapshot is compared with it on the
-same episodes; its line is named by the file, its steps read from the JSON beside it
+same episodes; its line is named by the file, its steps read from the JSON beside it, and
+it records the file's digest (``sha256``), since the name may later hold another policy
 (``--policies-only``: those files alone, none of the run's states).
 ``--paths`` adds a line of path statistics per state (:func:`path_statistics`): how fast and
 how straight the robot goes, which tells a policy that stops or wanders from one that rushes,
@@ -60,6 +61,7 @@ from crowdbench.reward import curvature_change
 from crowdbench.runner import read_results, run_suite
 from crowdbench.scoring import score
 from crowdbench.specs import RewardSpec
+from crowdbench.training.curves import policy_digest
 from crowdbench.training.learner import learner_of
 from crowdbench.training.train import load_config, load_state, training_scenario
 
@@ -236,8 +238,14 @@ def main() -> None:
     )
     print("(the policy's mean action, as a planner acts)")
 
-    def play(label: str, steps: int | None, policy_file: Path, folder: Path) -> None:
-        """Play one policy file on the held-out episodes; print and append its line."""
+    def play(
+        label: str, steps: int | None, policy_file: Path, folder: Path, sha: str | None = None
+    ) -> None:
+        """Play one policy file on the held-out episodes; print and append its line.
+
+        ``sha``: the file's digest, recorded for an exported policy (``--policy``), whose name
+        may later hold another policy (``training/compare.py`` tells them apart by it).
+        """
         name = f"{planner_class.__module__}:{planner_class.__name__}:checkpoint={policy_file}"
         results = run_suite(
             suite,
@@ -277,6 +285,7 @@ def main() -> None:
                 "M_dr": metrics["M_dr"],
                 "M_md": metrics["M_md"],
                 **{k: v for k, v in scores.items() if k != "F"},
+                **({"sha256": sha} if sha is not None else {}),
             }
             with open(run / EVALUATIONS, "a") as out:
                 out.write(json.dumps(row) + "\n")
@@ -323,7 +332,13 @@ def main() -> None:
             path = save_policy(policy, Path(tmp) / f"{state.stem}.pt", meta)
             play(state.name, runner.env_steps, path, Path(tmp) / state.stem)
         for i, policy_file in enumerate(policies):
-            play(policy_file.name, exported_steps(policy_file), policy_file, Path(tmp) / f"p{i}")
+            play(
+                policy_file.name,
+                exported_steps(policy_file),
+                policy_file,
+                Path(tmp) / f"p{i}",
+                policy_digest(policy_file),
+            )
 
 
 def _rates(label: str, steps: int | None, metrics: dict[str, float]) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import re
 from pathlib import Path
@@ -38,6 +39,15 @@ def read_json_lines(path: Path) -> list[dict[str, Any]]:
         except ValueError:
             continue
     return rows
+
+
+def policy_digest(path: Path) -> str:
+    """The start (16 hex digits) of a policy file's sha256: how an evaluation line names it.
+
+    ``training/evaluate_snapshots.py --policy`` records it, since a shipped file's name may
+    later hold another policy; ``training/compare.py`` keeps the lines of the file as it is now.
+    """
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
 def smoothed(rows: list[dict[str, Any]], key: str, window: int = SMOOTH_EPISODES) -> np.ndarray:
