@@ -20,8 +20,9 @@ trained for, and ``F`` weighs it by 0.12 only (``F_traj``), so among policies th
 cannot separate the smoother is the better ``_Traj`` policy. The tie-break as first fixed
 (2026-12-24, morning) asked for a paired ``F`` of at least 0, where the replacement rule calls
 a lead under two standard errors noise; it was made symmetric the same day (docs/definitions.md
-§6), after a candidate it refused had been seen, so that candidate is judged under it on seeds
-none of its comparisons had played: ``--seed 524 --seeds 20``.
+§6), after a candidate it refused had been seen (by a comparison that, as found later, read
+the wrong policy's lines: see below), so that candidate is judged under it on seeds none of
+its comparisons had played: ``--seed 524 --seeds 20``.
 
 A shipped file's name outlives the policy in it: lines scored under that name before a new
 policy was shipped are of the old one. So when ``--shipped`` names a file in
