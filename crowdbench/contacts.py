@@ -13,6 +13,7 @@ them.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
@@ -98,7 +99,10 @@ def contact_statistics(contacts: list[dict[str, float]]) -> dict[str, float]:
     """Over the collision episodes' :func:`contact` records, how the collisions came about.
 
     ``contacts``: how many; ``placed``: share with a human placed within :data:`FRESH` steps
-    before the collision step (a respawn the robot could hardly have seen coming); of the
+    before the collision step (a respawn the robot could hardly have seen coming);
+    ``on_robot``: share with a human placed right before the collision step and already
+    overlapping the robot then (``placed_ago`` 0, ``gap`` < 0: no action could have avoided
+    it), a part of ``placed``; of the
     others (every share below is of them): ``robot_driven``: share where the robot put more
     speed into closing the gap than the human did; ``robot_speed``: the robot's mean speed
     (m/s); ``robot_slow``: share with the robot below :data:`SLOW`; ``ahead`` and ``behind``:
@@ -108,12 +112,13 @@ def contact_statistics(contacts: list[dict[str, float]]) -> dict[str, float]:
     """
     nan = float("nan")
     keys = ("robot_driven", "robot_speed", "robot_slow", "ahead", "behind")
-    out = {"contacts": float(len(contacts)), "placed": nan}
+    out = {"contacts": float(len(contacts)), "placed": nan, "on_robot": nan}
     out.update(dict.fromkeys((*keys, "robot_closing", "human_closing"), nan))
     if not contacts:
         return out
     placed = np.array([c["placed_ago"] < FRESH for c in contacts])
     out["placed"] = float(placed.mean())
+    out["on_robot"] = float(np.mean([on_robot(c) for c in contacts]))
     walked = [c for c, p in zip(contacts, placed, strict=True) if not p]
     if not walked:
         return out
@@ -154,10 +159,18 @@ def replay_contacts(
     records: Iterable[ResultRecord], manifest: dict[str, Any], progress: bool = False
 ) -> tuple[list[dict[str, float]], int]:
     """:func:`collision_contacts` of records already read, with their scenario manifest."""
+    pairs, differed = record_contacts(records, manifest, progress)
+    return [c for _, c in pairs], differed
+
+
+def record_contacts(
+    records: Iterable[ResultRecord], manifest: dict[str, Any], progress: bool = False
+) -> tuple[list[tuple[ResultRecord, dict[str, float]]], int]:
+    """:func:`replay_contacts`, each contact beside the record of its episode."""
     from tqdm import tqdm
 
     hits = [r for r in records if hit_a_human(r)]
-    contacts, differed = [], 0
+    pairs, differed = [], 0
     for r in tqdm(hits, desc="replays", unit="ep", disable=not progress, dynamic_ncols=True):
         again = replay([r], manifest[r["scenario_hash"]]["definition"])
         if not again.matches:
@@ -165,10 +178,58 @@ def replay_contacts(
             continue
         humans = slice(again.n_robots, None)
         robot = int(r.get("robot", 0))
-        contacts.append(
-            contact(again.positions, again.active, again.radii, robot, humans, again.dt)
+        pairs.append(
+            (r, contact(again.positions, again.active, again.radii, robot, humans, again.dt))
         )
-    return contacts, differed
+    return pairs, differed
+
+
+def on_robot(c: dict[str, float]) -> bool:
+    """Whether a :func:`contact` is with a human placed onto the robot, overlapping it.
+
+    The human was placed right before the collision step (``placed_ago`` 0) and overlapped
+    the robot as that step began (``gap`` < 0): no action of the robot could have avoided it.
+    """
+    return c["placed_ago"] == 0 and c["gap"] < 0
+
+
+def score_ceiling(
+    records: Iterable[ResultRecord],
+    pairs: Iterable[tuple[ResultRecord, dict[str, float]]],
+    tau_S: float,
+) -> dict[str, float]:
+    """The composite ``F`` a planner could reach at most beside the crowd its path met.
+
+    Per seed of ``records`` (one planner's episodes on one suite), the scores of
+    :func:`crowdbench.scoring.score` for a seed whose only collisions are those
+    :func:`on_robot` finds among ``pairs`` (:func:`record_contacts` of the same records), every
+    other episode a success, with no discomfort, a minimum distance of at least ``tau_md``, no
+    curvature discontinuity and every success in its optimal time. The placements the planner
+    met depend on where its path went, so the ceiling is of this planner's path, not of the
+    suite. ``tau_S``: the suite's collision-rate scale (fraction).
+
+    Returns ``on_robot`` (the share of episodes with such a collision), ``seeds``, and each
+    score's mean over the seeds (``F``, ``F_saf``, ...).
+    """
+    from crowdbench.scoring import score
+
+    episodes: dict[int, int] = {}
+    for r in records:
+        episodes[int(r["seed"])] = episodes.get(int(r["seed"]), 0) + 1
+    if not episodes:
+        raise ValueError("score_ceiling: no episodes")
+    unavoidable = dict.fromkeys(episodes, 0)
+    for r, c in pairs:
+        if on_robot(c):
+            unavoidable[int(r["seed"])] += 1
+    per_seed = []
+    for seed, n in episodes.items():
+        cr = unavoidable[seed] / n
+        perfect = {"M_dr": 0.0, "M_md": math.inf, "M_cdr": 0.0, "M_at": 1.0, "T_star": 1.0}
+        per_seed.append(score({"M_sr": 1.0 - cr, "M_cr": cr, **perfect}, tau_S=tau_S))
+    out = {"on_robot": sum(unavoidable.values()) / sum(episodes.values()), "seeds": len(per_seed)}
+    out.update({k: float(np.mean([s[k] for s in per_seed])) for k in per_seed[0]})
+    return out
 
 
 def hit_a_human(record: ResultRecord) -> bool:
@@ -181,7 +242,8 @@ def describe(stats: dict[str, float]) -> str:
     """:func:`contact_statistics` in one line of words."""
     return (
         f"{stats['contacts']:.0f} collisions with humans, {stats['placed']:.1%} with a human "
-        f"placed at most {FRESH} steps before; of the others, the robot closed faster than the "
+        f"placed at most {FRESH} steps before ({stats['on_robot']:.1%} placed onto the robot, "
+        f"overlapping it: unavoidable); of the others, the robot closed faster than the "
         f"human in {stats['robot_driven']:.1%} (closing {stats['robot_closing']:.2f} against "
         f"{stats['human_closing']:.2f} m/s), moving at {stats['robot_speed']:.2f} m/s "
         f"({stats['robot_slow']:.1%} below {SLOW} m/s), the human within {AHEAD:g} deg of its "

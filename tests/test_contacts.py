@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from crowdbench.cli import main
-from crowdbench.contacts import collision_contacts, contact, contact_statistics, describe
-from crowdbench.results import RESULTS_NAME, read_results
+from crowdbench.contacts import (
+    collision_contacts,
+    contact,
+    contact_statistics,
+    describe,
+    record_contacts,
+    score_ceiling,
+)
+from crowdbench.results import RESULTS_NAME, collect, read_results
 from crowdbench.runner import run_suite
 from crowdbench.scenario import resolve_scenario
 
@@ -46,14 +55,41 @@ def test_contact_tells_who_closed_the_gap_and_a_human_placed_on_the_robot():
     assert contact(np.stack([robot, far, placed], axis=1), absent, radii, 0, slice(1, None), 0.25)[
         "placed_ago"
     ] == 1.0  # fmt: skip
+    # a human placed onto the robot (overlapping it) just before the collision step
+    onto = far.copy()
+    onto[5:] = [[0.1, 1.25]]
+    on_robot = contact(
+        np.stack([robot, far * 3, onto], axis=1), active, radii, 0, slice(1, None), 0.25
+    )
+    assert on_robot["placed_ago"] == 0.0 and on_robot["gap"] < 0
     stats = contact_statistics([rushed, hit, got])
     assert stats["contacts"] == 3 and stats["placed"] == pytest.approx(1 / 3)
+    assert stats["on_robot"] == 0.0  # placed beside the robot, a step before, is not onto it
+    both = contact_statistics([rushed, got, on_robot, on_robot])
+    assert both["placed"] == pytest.approx(3 / 4) and both["on_robot"] == pytest.approx(1 / 2)
     assert stats["robot_driven"] == 0.5 and stats["behind"] == 0.5 and stats["ahead"] == 0.5
     assert stats["robot_slow"] == 0.5 and stats["robot_speed"] == pytest.approx(0.6)
     none = contact_statistics([])
-    assert none["contacts"] == 0 and math.isnan(none["placed"]) and math.isnan(none["behind"])
+    assert none["contacts"] == 0 and math.isnan(none["placed"]) and math.isnan(none["on_robot"])
+    assert math.isnan(none["behind"])
     with pytest.raises(ValueError, match="at least one step"):
         contact(np.zeros((1, 3, 2)), active[:1], radii, 0, slice(1, None), 0.25)
+
+
+def test_the_ceiling_counts_only_the_humans_placed_onto_the_robot():
+    records = [{"seed": 0, "episode": k} for k in range(4)]
+    records += [{"seed": 1, "episode": k} for k in range(4)]
+    onto = {"placed_ago": 0.0, "gap": -0.2}  # placed overlapping the robot: unavoidable
+    beside = {"placed_ago": 0.0, "gap": 0.1}  # placed a step away: the robot could have turned
+    walked = {"placed_ago": math.inf, "gap": -0.1}
+    top = score_ceiling(records, [(records[0], onto), (records[1], beside), (records[4], walked)],
+                        tau_S=0.25)  # fmt: skip
+    # seed 0: one collision in 4, F_saf 1 / (1 + 1) whatever beta, F_suc 0.75, the rest 1
+    seed0 = 0.40 * 0.5 + 0.25 * 0.75 + 0.15 + 0.12 + 0.08
+    assert top["seeds"] == 2 and top["on_robot"] == pytest.approx(1 / 8)
+    assert top["F"] == pytest.approx((seed0 + 1.0) / 2) and top["F_saf"] == pytest.approx(0.75)
+    with pytest.raises(ValueError, match="no episodes"):
+        score_ceiling([], [], tau_S=0.25)
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +132,27 @@ def test_the_command_says_it_per_planner_and_refuses_what_is_not_there(straight_
         f"high_density linear: 6 episodes, {len(contacts) / 6:.1%} ended in a collision with a "
         f"human: {describe(contact_statistics(contacts))}"
     ]
+    assert main(["collisions", str(straight_line), "--ceiling"]) == 0
+    first, ceiling = capsys.readouterr().out.splitlines()
+    assert first == out[0]
+    records, manifest = collect([straight_line])
+    pairs, _ = record_contacts(records, manifest)
+    top = score_ceiling(records, pairs, tau_S=0.1)  # high_density's tau_S
+    assert ceiling.startswith(f"  ceiling: {top['on_robot']:.2%} of the episodes")
+    numbers = f"F at most {top['F']:.3f} (F_saf {top['F_saf']:.3f}, tau_S 0.1; mean over 1 seed)"
+    assert ceiling.endswith(numbers)
     assert main(["collisions", str(straight_line), "--planner", "orca"]) == 2
     assert "--planner orca: not in the results" in capsys.readouterr().err
     assert main(["collisions", str(straight_line / "nothing.jsonl")]) == 2
     assert "no such results file" in capsys.readouterr().err
+
+
+def test_the_ceiling_needs_the_suites_tau_s(straight_line, tmp_path, capsys):
+    for name in (RESULTS_NAME, "scenarios.json"):
+        shutil.copy(straight_line / name, tmp_path / name)
+    manifest = json.loads((tmp_path / "scenarios.json").read_text())
+    for entry in manifest.values():
+        del entry["definition"]["scoring"]["tau_S"]
+    (tmp_path / "scenarios.json").write_text(json.dumps(manifest))
+    assert main(["collisions", str(tmp_path), "--ceiling"]) == 2
+    assert "has no scoring.tau_S" in capsys.readouterr().err
