@@ -206,7 +206,9 @@ def score_ceiling(
     other episode a success, with no discomfort, a minimum distance of at least ``tau_md``, no
     curvature discontinuity and every success in its optimal time. The placements the planner
     met depend on where its path went, so the ceiling is of this planner's path, not of the
-    suite. ``tau_S``: the suite's collision-rate scale (fraction).
+    suite; and an episode that ended in another collision met no placement after it, so for a
+    planner that collides often for other reasons the ceiling is too high (the straight line's
+    is near 1). ``tau_S``: the suite's collision-rate scale (fraction).
 
     Returns ``on_robot`` (the share of episodes with such a collision), ``seeds``, and each
     score's mean over the seeds (``F``, ``F_saf``, ...).
