@@ -33,7 +33,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``crowdbench collisions``: one line per suite and planner; exit 0."""
+    """Run ``crowdbench collisions``: one line per suite and planner (two with ``--ceiling``)."""
     import sys
 
     from crowdbench.contacts import (
