@@ -89,11 +89,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(
         f"{args.seeds} seeds x {args.episodes} episodes a row; success and collision in % "
         f"(means over seeds), F the mean of each seed's; 'placed': of the collisions with a "
-        f"human under the suites' rule, the share within {FRESH} steps of the human's placement"
+        f"human under the suites' rule, the share within {FRESH} steps of the human's placement; "
+        f"'onto': the share placed onto the robot, overlapping it (unavoidable)"
     )
     print(
         f"{'suite':<13} {'planner':<34} {'ends: succ':>10} {'coll':>5} {'F':>6}   "
-        f"{'robots: succ':>12} {'coll':>5} {'F':>6}   {'d coll':>6} {'d F':>6} {'placed':>6}"
+        f"{'robots: succ':>12} {'coll':>5} {'F':>6}   {'d coll':>6} {'d F':>6} {'placed':>6} "
+        f"{'onto':>5}"
     )
     table = []
     for suite in args.suite or list(PLANNERS):
@@ -104,6 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         base = resolve_scenario(suite)
         rows: dict[str, dict[str, dict[str, float]]] = {}
         placed: dict[str, float] = {}
+        onto: dict[str, float] = {}
         for rule in RULES:
             out = Path(args.out) / f"{suite}_{rule}"
             path = run_suite(
@@ -125,7 +128,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     label = parse_planner(planner).label
                     keep = in_protocol(first, args.seeds, args.episodes, label)
                     contacts, _ = collision_contacts([path], keep=keep)
-                    placed[label] = 100 * contact_statistics(contacts)["placed"]
+                    stats = contact_statistics(contacts)
+                    placed[label], onto[label] = 100 * stats["placed"], 100 * stats["on_robot"]
         for planner in planners:
             label = parse_planner(planner).label
             ends, robots = rows[label]["ends"], rows[label]["robots"]
@@ -133,12 +137,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{suite:<13} {label:<34} {ends['success']:10.1f} {ends['collision']:5.1f} "
                 f"{ends['F']:6.3f}   {robots['success']:12.1f} {robots['collision']:5.1f} "
                 f"{robots['F']:6.3f}   {robots['collision'] - ends['collision']:+6.1f} "
-                f"{robots['F'] - ends['F']:+6.3f} {placed[label]:6.1f}",
+                f"{robots['F'] - ends['F']:+6.3f} {placed[label]:6.1f} {onto[label]:5.1f}",
                 flush=True,
             )
             table.append(
                 {"suite": suite, "planner": label, "ends": ends, "robots": robots,
-                 "placed_share": placed[label]}
+                 "placed_share": placed[label], "on_robot_share": onto[label]}
             )  # fmt: skip
         print(f"{suite}: {time.perf_counter() - t0:.0f} s", flush=True)
     if args.json:

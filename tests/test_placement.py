@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 from conftest import load_script
 
@@ -20,6 +21,9 @@ def test_both_rules_are_played_for_every_planner(tmp_path, capsys):
         for rule in ("ends", "robots"):
             rates = row[rule]
             assert 0 <= rates["collision"] <= 100 and 0 <= rates["F"] <= 1
+        # placed onto the robot is a part of placed (both nan where nobody was hit)
+        assert not row["on_robot_share"] > row["placed_share"]
+        assert set(map(math.isnan, (row["on_robot_share"], row["placed_share"]))) != {True, False}
     # each rule's episodes are where the table says, under the scene it names
     for rule in ("ends", "robots"):
         assert (tmp_path / "runs" / f"high_density_{rule}" / "results.jsonl").stat().st_size
