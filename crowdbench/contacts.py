@@ -215,21 +215,26 @@ def score_ceiling(
     """
     from crowdbench.scoring import score
 
-    episodes: dict[int, int] = {}
+    def key(r: ResultRecord) -> tuple[int, int]:
+        return int(r["episode"]), int(r.get("robot", 0))
+
+    # one record per (episode, robot), as a board counts them: a resumed run may repeat lines
+    episodes: dict[int, set[tuple[int, int]]] = {}
     for r in records:
-        episodes[int(r["seed"])] = episodes.get(int(r["seed"]), 0) + 1
+        episodes.setdefault(int(r["seed"]), set()).add(key(r))
     if not episodes:
         raise ValueError("score_ceiling: no episodes")
-    unavoidable = dict.fromkeys(episodes, 0)
+    unavoidable: dict[int, set[tuple[int, int]]] = {seed: set() for seed in episodes}
     for r, c in pairs:
         if on_robot(c):
-            unavoidable[int(r["seed"])] += 1
+            unavoidable[int(r["seed"])].add(key(r))
     per_seed = []
-    for seed, n in episodes.items():
-        cr = unavoidable[seed] / n
+    for seed, eps in episodes.items():
+        cr = len(unavoidable[seed]) / len(eps)
         perfect = {"M_dr": 0.0, "M_md": math.inf, "M_cdr": 0.0, "M_at": 1.0, "T_star": 1.0}
         per_seed.append(score({"M_sr": 1.0 - cr, "M_cr": cr, **perfect}, tau_S=tau_S))
-    out = {"on_robot": sum(unavoidable.values()) / sum(episodes.values()), "seeds": len(per_seed)}
+    n_unavoidable = sum(map(len, unavoidable.values()))
+    out = {"on_robot": n_unavoidable / sum(map(len, episodes.values())), "seeds": len(per_seed)}
     out.update({k: float(np.mean([s[k] for s in per_seed])) for k in per_seed[0]})
     return out
 

@@ -82,12 +82,14 @@ def test_the_ceiling_counts_only_the_humans_placed_onto_the_robot():
     onto = {"placed_ago": 0.0, "gap": -0.2}  # placed overlapping the robot: unavoidable
     beside = {"placed_ago": 0.0, "gap": 0.1}  # placed a step away: the robot could have turned
     walked = {"placed_ago": math.inf, "gap": -0.1}
-    top = score_ceiling(records, [(records[0], onto), (records[1], beside), (records[4], walked)],
-                        tau_S=0.25)  # fmt: skip
+    pairs = [(records[0], onto), (records[1], beside), (records[4], walked)]
+    top = score_ceiling(records, pairs, tau_S=0.25)
     # seed 0: one collision in 4, F_saf 1 / (1 + 1) whatever beta, F_suc 0.75, the rest 1
     seed0 = 0.40 * 0.5 + 0.25 * 0.75 + 0.15 + 0.12 + 0.08
     assert top["seeds"] == 2 and top["on_robot"] == pytest.approx(1 / 8)
     assert top["F"] == pytest.approx((seed0 + 1.0) / 2) and top["F_saf"] == pytest.approx(0.75)
+    # a repeated line (a resumed run) counts once, as on a board
+    assert score_ceiling([*records, records[0]], [*pairs, pairs[0]], tau_S=0.25) == top
     with pytest.raises(ValueError, match="no episodes"):
         score_ceiling([], [], tau_S=0.25)
 
