@@ -111,15 +111,29 @@ def add_selection(p: argparse.ArgumentParser) -> None:
 def selected(records: list[Any], args: argparse.Namespace) -> dict[tuple[str, str], list[Any]]:
     """The records :func:`add_selection`'s arguments ask for, by ``(suite, planner)``, in order.
 
+    One record per seed, episode and robot, the last one read, as a board counts them: a
+    resumed run may have written a line twice.
+
     Raises:
         ConfigError: a suite or planner asked for is not in the results, or no record is left.
     """
-    groups: dict[tuple[str, str], list[Any]] = {}
+    unique: dict[tuple[str, str, int, int, int], Any] = {}
     for r in records:
         if (not args.suite or r["suite"] in args.suite) and (
             not args.planner or r["planner"] in args.planner
         ):
-            groups.setdefault((r["suite"], r["planner"]), []).append(r)
+            key = (
+                r["suite"],
+                r["planner"],
+                int(r["seed"]),
+                int(r["episode"]),
+                int(r.get("robot", 0)),
+            )
+            unique.pop(key, None)  # the last line read, in the order the lines were read
+            unique[key] = r
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for (suite, planner, *_), r in unique.items():
+        groups.setdefault((suite, planner), []).append(r)
     for name, asked, known in (
         ("--suite", args.suite, {s for s, _ in groups}),
         ("--planner", args.planner, {p for _, p in groups}),

@@ -158,3 +158,14 @@ def test_the_ceiling_needs_the_suites_tau_s(straight_line, tmp_path, capsys):
     (tmp_path / "scenarios.json").write_text(json.dumps(manifest))
     assert main(["collisions", str(tmp_path), "--ceiling"]) == 2
     assert "has no scoring.tau_S" in capsys.readouterr().err
+
+
+def test_a_line_written_twice_counts_once(straight_line, tmp_path, capsys):
+    shutil.copy(straight_line / "scenarios.json", tmp_path / "scenarios.json")
+    lines = (straight_line / RESULTS_NAME).read_text().splitlines(keepends=True)
+    collided = next(i for i, line in enumerate(lines) if '"collision"' in line)
+    (tmp_path / RESULTS_NAME).write_text("".join([*lines, lines[collided]]))  # a resumed run's
+    assert main(["collisions", str(straight_line), "--ceiling"]) == 0
+    once = capsys.readouterr().out
+    assert main(["collisions", str(tmp_path), "--ceiling"]) == 0
+    assert capsys.readouterr().out == once
