@@ -336,9 +336,66 @@ def _check_planners(spec: Scenario, source: str) -> None:
         build(cls.Params, params, source, f"{key}.params")
 
 
+MAX_EXTENDS = 8
+"""How many suites a chain of ``extends:`` may pass through."""
+
+
 def load(path: str | Path) -> Scenario:
-    """Read and validate a suite YAML file (safe YAML: no code is ever executed; no key twice)."""
+    """Read and validate a suite YAML file (safe YAML: no code is ever executed; no key twice).
+
+    A file whose ``extends:`` names another suite (a shipped suite's name, or a YAML path
+    relative to this file) holds only what differs from it: its mappings are merged into the
+    other suite's key by key, at every depth, and any other value (a list included) replaces
+    the other's. It must give its own ``name``, so that its results never pass for the other
+    suite's. See :func:`suite_data`.
+    """
     path = Path(path)
+    return from_dict(suite_data(path), str(path))
+
+
+def suite_data(path: str | Path, _chain: tuple[Path, ...] = ()) -> Any:
+    """A suite file's keys with its ``extends:`` chain merged in (:func:`load` validates them).
+
+    What the file holds, as it is, when it is not a mapping with ``extends:``.
+    """
+    path = Path(path)
+    data = _read_yaml(path)
+    if not isinstance(data, Mapping) or "extends" not in data:
+        return data  # from_dict names a non-mapping itself
+    base = data["extends"]
+    if not isinstance(base, str) or not base:
+        raise ConfigError(f"{path}: extends: expected a suite's name or a YAML path, got {base!r}")
+    if "name" not in data:
+        raise ConfigError(f"{path}: name: a suite that extends {base} needs a name of its own")
+    chain = (*_chain, path.resolve())
+    if len(chain) > MAX_EXTENDS:
+        raise ConfigError(f"{path}: extends: a chain of more than {MAX_EXTENDS} suites")
+    target = path.parent / base
+    if not target.exists() and not Path(base).suffix:
+        shipped = shipped_suites()
+        if base not in shipped:
+            raise ConfigError(
+                f"{path}: extends: {base}: no such file or shipped suite (shipped: "
+                f"{', '.join(shipped)})"
+            )
+        target = shipped[base]
+    if target.resolve() in chain:
+        names = " -> ".join(p.name for p in (*chain, target.resolve()))
+        raise ConfigError(f"{path}: extends: a cycle: {names}")
+    return _merge(suite_data(target, chain), {k: v for k, v in data.items() if k != "extends"})
+
+
+def _merge(base: Any, over: Any) -> Any:
+    """``over`` on top of ``base``: mappings merged key by key, anything else replaced."""
+    if not (isinstance(base, Mapping) and isinstance(over, Mapping)):
+        return over
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merge(base[key], value) if key in base else value
+    return out
+
+
+def _read_yaml(path: Path) -> Any:
     try:
         text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:
@@ -348,10 +405,9 @@ def load(path: str | Path) -> Scenario:
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     try:
-        data = load_yaml(text)
+        return load_yaml(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
-    return from_dict(data, str(path))
 
 
 def resolve_scenario(scenario: str | Path | Scenario | Mapping[str, Any]) -> Scenario:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import re
 import subprocess
+import textwrap
 from pathlib import Path
 
 import numpy as np
 
 import crowdbench
-from crowdbench.scenario import load
+from crowdbench.scenario import load, resolve_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFINITIONS = ROOT / "docs" / "definitions.md"
@@ -67,7 +68,7 @@ def test_the_extending_guides_planner_drives_a_robot_to_its_goal():
 
 
 def test_the_extending_guides_suite_loads_and_plays(tmp_path):
-    (suite,) = _blocks(EXTENDING, "yaml")
+    suite, _ = _blocks(EXTENDING, "yaml")
     path = tmp_path / "dense_corridor.yaml"
     path.write_text(suite)
     spec = load(path)
@@ -82,3 +83,13 @@ def test_the_extending_guides_suite_loads_and_plays(tmp_path):
         if not env.agents:
             break
     assert obs["robot_0"]["position"][1] > -5.0
+
+
+def test_the_extending_guides_suite_that_extends_another_loads(tmp_path):
+    _, variant = _blocks(EXTENDING, "yaml")
+    path = tmp_path / "low_density_crowdsim.yaml"
+    path.write_text(textwrap.dedent(variant))
+    spec, base = load(path), resolve_scenario("low_density")
+    assert spec.name == "low_density_crowdsim" and spec.flow.clear_of == "robots"
+    assert spec.flow.switch_period == base.flow.switch_period and spec.humans == base.humans
+    assert spec.digest() != base.digest()

@@ -368,3 +368,43 @@ def test_new_goals_draw_in_turn_as_new_goal_with_the_goals_written_back(suite):
 
 def rng_of(seed: int) -> np.random.Generator:
     return np.random.default_rng(100 + seed)
+
+
+def test_a_suite_that_extends_another_holds_only_what_differs(tmp_path):
+    variant = tmp_path / "low_crowdsim.yaml"
+    variant.write_text(
+        "extends: low_density\nname: low_crowdsim\nflow: {clear_of: robots}\nhumans: {count: 6}\n"
+    )
+    got, want = load(variant).to_dict(), resolve_scenario("low_density").to_dict()
+    # mappings merged key by key: the flow and the crowd keep every key they did not change
+    want["name"], want["flow"]["clear_of"], want["humans"][0]["count"] = "low_crowdsim", "robots", 6
+    assert got == want
+    # a chain through a relative path; a list given again replaces the other's whole
+    (tmp_path / "again.yaml").write_text(
+        "extends: low_crowdsim.yaml\nname: again\nplanners: [orca]\n"
+    )
+    again = load(tmp_path / "again.yaml")
+    assert again.name == "again" and again.flow.clear_of == "robots" and again.planners == ("orca",)
+    # the same suite written out whole has the same digest: results compare across the two
+    assert again.digest() == resolve_scenario(again.to_dict()).digest()
+
+
+@pytest.mark.parametrize(
+    ("text", "fragments"),
+    [
+        ("extends: low_density\nflow: {clear_of: robots}\n", ["name:", "a name of its own"]),
+        ("extends: nowhere\nname: x\n", ["extends: nowhere", "no such file or shipped suite"]),
+        ("extends: [low_density]\nname: x\n", ["extends:", "expected a suite's name"]),
+        ("extends: self.yaml\nname: x\n", ["extends: a cycle", "self.yaml -> self.yaml"]),
+        ("extends: low_density\nname: x\nflow: {clear_of: nobody}\n", ["flow.clear_of"]),
+    ],
+)
+def test_a_bad_extends_is_one_clear_line(tmp_path, text, fragments):
+    path = tmp_path / "self.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load(path)
+    message = str(info.value)
+    assert "\n" not in message and str(path) in message
+    for fragment in fragments:
+        assert fragment in message
