@@ -44,7 +44,7 @@ demo: $(STAMP)
 # CrowdSim's own social force robot, the "SF" of papers built on CrowdNav)
 BASELINES := --planner orca --planner orca_full --planner sfm --planner crowdsim_sf --planner linear
 SUITES := low_density high_density square_crossing corridor bottleneck obstacle_field \
-	multi_robot randomized_humans
+	multi_robot randomized_humans low_density_crowdsim high_density_crowdsim
 # the learned baselines whose checkpoints ship (planners/checkpoints/NAME_DENSITY.pt), each
 # tested on both densities (docs/definitions.md §6: train low / test high measures generalisation)
 CHECKPOINTS := $(sort $(wildcard planners/checkpoints/*.pt))
@@ -56,7 +56,7 @@ FIGURE := --planner orca --planner sfm $(foreach p,intention_gru intention_gru_t
 	$(if $(filter %/$(p)_low.pt,$(CHECKPOINTS)),--planner '$(p)(density=low)')))
 leaderboards: $(STAMP)
 	for s in $(SUITES); do \
-		case $$s in low_density|high_density) extra="$(LEARNED)";; *) extra="";; esac; \
+		case $$s in low_density*|high_density*) extra="$(LEARNED)";; *) extra="";; esac; \
 		$(BIN)/crowdbench run scenarios/$$s.yaml $(BASELINES) $$extra \
 			--out runs/leaderboards/$$s || exit 1; \
 	done
