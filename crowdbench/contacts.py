@@ -228,10 +228,10 @@ def score_ceiling(
     for r, c in pairs:
         if on_robot(c):
             unavoidable[int(r["seed"])].add(key(r))
+    perfect = {"M_dr": 0.0, "M_md": math.inf, "M_cdr": 0.0, "M_at": 1.0, "T_star": 1.0}
     per_seed = []
     for seed, eps in episodes.items():
         cr = len(unavoidable[seed]) / len(eps)
-        perfect = {"M_dr": 0.0, "M_md": math.inf, "M_cdr": 0.0, "M_at": 1.0, "T_star": 1.0}
         per_seed.append(score({"M_sr": 1.0 - cr, "M_cr": cr, **perfect}, tau_S=tau_S))
     n_unavoidable = sum(map(len, unavoidable.values()))
     out = {"on_robot": n_unavoidable / sum(map(len, episodes.values())), "seeds": len(per_seed)}

@@ -41,7 +41,6 @@ mean's.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Sequence
@@ -49,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crowdbench.training.curves import policy_digest, read_json_lines
+from crowdbench.training.curves import exported_steps, policy_digest, read_json_lines
 
 EVALUATIONS = "evaluations.jsonl"
 FIRST_SEED, SEEDS = 504, 20  # the held-out seeds of the replacement rule: 504-523
@@ -66,9 +65,7 @@ def shipped_version(checkpoints: Path, name: str) -> dict | None:
     path = checkpoints / name
     if not path.is_file():
         return None
-    record = path.with_suffix(".json")
-    steps = json.loads(record.read_text()).get("steps") if record.is_file() else None
-    return {"sha256": policy_digest(path), "steps": steps}
+    return {"sha256": policy_digest(path), "steps": exported_steps(path)}
 
 
 def of_version(row: dict, version: dict) -> bool:

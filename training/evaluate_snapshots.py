@@ -61,7 +61,7 @@ from crowdbench.reward import curvature_change
 from crowdbench.runner import read_results, run_suite
 from crowdbench.scoring import score
 from crowdbench.specs import RewardSpec
-from crowdbench.training.curves import policy_digest
+from crowdbench.training.curves import exported_steps, policy_digest
 from crowdbench.training.learner import learner_of
 from crowdbench.training.train import load_config, load_state, training_scenario
 
@@ -347,15 +347,6 @@ def _rates(label: str, steps: int | None, metrics: dict[str, float]) -> str:
         f"{label:<22} {steps if steps is not None else '?':>10} {metrics['M_sr']:>8.1%} "
         f"{metrics['M_cr']:>9.1%} {metrics['M_tr']:>8.1%} {metrics['M_cdr']:>6.3f}"
     )
-
-
-def exported_steps(policy_file: Path) -> int | None:
-    """The env steps an exported policy was trained for, from the JSON beside it."""
-    record = policy_file.with_suffix(".json")
-    if not record.is_file():
-        return None
-    steps = json.loads(record.read_text()).get("steps")
-    return int(steps) if steps is not None else None
 
 
 if __name__ == "__main__":

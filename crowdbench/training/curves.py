@@ -50,6 +50,15 @@ def policy_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
+def exported_steps(policy_file: Path) -> int | None:
+    """The env steps an exported policy was trained for, from the JSON beside it."""
+    record = Path(policy_file).with_suffix(".json")
+    if not record.is_file():
+        return None
+    steps = json.loads(record.read_text()).get("steps")
+    return int(steps) if steps is not None else None
+
+
 def smoothed(rows: list[dict[str, Any]], key: str, window: int = SMOOTH_EPISODES) -> np.ndarray:
     """Episode-weighted running mean of ``key`` over the last ``window`` episodes, per row."""
     values = np.array([r[key] if r.get(key) is not None else 0.0 for r in rows], dtype=float)
