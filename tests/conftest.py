@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import sys
 import types
 from pathlib import Path
 
@@ -99,5 +100,7 @@ def load_script(relative: str) -> types.ModuleType:
     spec = importlib.util.spec_from_file_location(path.stem, path)
     assert spec and spec.loader, path
     module = importlib.util.module_from_spec(spec)
+    # registered, as an import would: a dataclass of the script looks its module up there
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module

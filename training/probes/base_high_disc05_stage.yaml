@@ -44,7 +44,8 @@ reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.5, discomfort_offs
 min_std: 0.25             # m/s: the base run's floor, kept
 warm_start_std: 0.5        # m/s: raised after the warm start, as the shipped _Traj stage raised it
 # Warm start: the shipped intention_gru_high.pt's training state (base_high_stdfloor_seed1.yaml's
-# run at its end, 10,000,320 steps: actor, critic, optimizer); its steps count.
+# run at its end, 10,000,320 steps: actor and critic, the optimizer afresh, as every warm start
+# is); its steps count.
 init_from: runs/probes/base_high_stdfloor_seed1/checkpoints/step_10000320.pt
 seed: 0                    # torch: initial weights and action samples
 env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9 or 500

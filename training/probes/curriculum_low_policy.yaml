@@ -9,6 +9,10 @@
 # its snapshots and those of its replicates curriculum_low_policy_seed1/_seed2.yaml
 # (planners/checkpoints/README.md, "Choosing on more seeds"); its 250,080-step snapshot,
 # chosen on seed 500 alone, was shipped at c09d209.
+# Its init_from is planners/checkpoints/intention_gru_high.pt as it was at 37d6297 (training/
+# intention_gru_high.yaml's run at 9e6), a file that holds another policy now: to run this
+# stage alone, git show 37d6297:planners/checkpoints/intention_gru_high.pt > start.pt and set
+# init_from: start.pt; python training/lineage.py run intention_gru_low trains the whole chain.
 # Launch: crowdbench train training/probes/curriculum_low_policy.yaml \
 #           --out runs/probes/curriculum_low_policy
 name: probe_curriculum_low_policy
