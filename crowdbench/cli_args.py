@@ -14,6 +14,7 @@ import math
 from typing import Any
 
 from crowdbench.config import ConfigError, check_field
+from crowdbench.results import unique_records
 from crowdbench.training.arguments import positive_int
 
 MAX_WORKERS = 256  # runner.MAX_WORKERS, not imported here: the parser starts fast
@@ -117,23 +118,15 @@ def selected(records: list[Any], args: argparse.Namespace) -> dict[tuple[str, st
     Raises:
         ConfigError: a suite or planner asked for is not in the results, or no record is left.
     """
-    unique: dict[tuple[str, str, int, int, int], Any] = {}
-    for r in records:
-        if (not args.suite or r["suite"] in args.suite) and (
-            not args.planner or r["planner"] in args.planner
-        ):
-            key = (
-                r["suite"],
-                r["planner"],
-                int(r["seed"]),
-                int(r["episode"]),
-                int(r.get("robot", 0)),
-            )
-            unique.pop(key, None)  # the last line read, in the order the lines were read
-            unique[key] = r
+    unique = unique_records(
+        r
+        for r in records
+        if (not args.suite or r["suite"] in args.suite)
+        and (not args.planner or r["planner"] in args.planner)
+    )
     groups: dict[tuple[str, str], list[Any]] = {}
-    for (suite, planner, *_), r in unique.items():
-        groups.setdefault((suite, planner), []).append(r)
+    for r in unique:
+        groups.setdefault((r["suite"], r["planner"]), []).append(r)
     for name, asked, known in (
         ("--suite", args.suite, {s for s, _ in groups}),
         ("--planner", args.planner, {p for _, p in groups}),

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from crowdbench.replay import replay
-from crowdbench.results import ResultRecord, collect
+from crowdbench.results import ResultRecord, collect, unique_records
 
 SLOW = 0.3
 """m/s: a robot slower than this at contact counts as slow."""
@@ -144,7 +144,9 @@ def collision_contacts(
     """:func:`contact` of every collision with a human in these results files or folders.
 
     ``keep``: only the records it accepts (for instance one planner's, or the seeds and
-    episodes of a protocol), default all. ``progress``: a bar of the replays on stderr.
+    episodes of a protocol), default all. ``progress``: a bar of the replays on stderr. One
+    record per seed, episode and robot, as a board counts them
+    (:func:`crowdbench.results.unique_records`).
 
     A collision with a human is a ``"collision"`` episode whose last step came within a
     human's surface (its last ``distances`` entry negative); one with a wall or another robot
@@ -152,7 +154,8 @@ def collision_contacts(
     not follow their record (a bug: the simulation is deterministic).
     """
     records, manifest = collect(results)
-    return replay_contacts([r for r in records if keep is None or keep(r)], manifest, progress)
+    kept = [r for r in unique_records(records) if keep is None or keep(r)]
+    return replay_contacts(kept, manifest, progress)
 
 
 def replay_contacts(

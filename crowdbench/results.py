@@ -294,6 +294,20 @@ def in_protocol(
     return keep
 
 
+def unique_records(records: Iterable[ResultRecord]) -> list[ResultRecord]:
+    """One record per suite, planner, seed, episode and robot: the last one read.
+
+    As a board counts them: a resumed run, or two runs into one folder, may have written a
+    line twice. The records come in the order their kept lines were read.
+    """
+    unique: dict[tuple[str, str, int, int, int], ResultRecord] = {}
+    for r in records:
+        key = (r["suite"], r["planner"], int(r["seed"]), int(r["episode"]), int(r.get("robot", 0)))
+        unique.pop(key, None)
+        unique[key] = r
+    return list(unique.values())
+
+
 def collect(
     paths: Iterable[str | Path], warn: Callable[[str], Any] | None = None
 ) -> tuple[list[ResultRecord], dict[str, Any]]:

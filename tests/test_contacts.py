@@ -169,3 +169,8 @@ def test_a_line_written_twice_counts_once(straight_line, tmp_path, capsys):
     once = capsys.readouterr().out
     assert main(["collisions", str(tmp_path), "--ceiling"]) == 0
     assert capsys.readouterr().out == once
+    # and so does collision_contacts, which bench/placement.py and evaluate_snapshots.py call
+    # (the line read last is the one kept, so its contact comes last)
+    twice, once = collision_contacts([tmp_path])[0], collision_contacts([straight_line])[0]
+    assert len(twice) == len(once)
+    assert sorted(twice, key=lambda c: c["gap"]) == sorted(once, key=lambda c: c["gap"])
