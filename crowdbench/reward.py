@@ -88,13 +88,17 @@ def reward_terms(
         progress,
         total,
     )
-    return {
+    terms = {
         "event": event,
         "discomfort": discomfort,
         "progress": progress,
         "curvature": curvature,
-        "total": total,
     }
+    if spec.time_cost:  # a probe's term: left out at 0, so the other rewards stay as they were
+        terms["time"] = np.full(shape, -spec.time_cost)
+        total -= spec.time_cost
+    terms["total"] = total
+    return terms
 
 
 @nb.njit(cache=True)

@@ -252,6 +252,13 @@ class RewardSpec:
     w_smooth: float = param(0.0, ge=0.0, doc="weight of the curvature term (0.2 for _Traj)")
     curvature_threshold: float = param(0.5, ge=0.0, le=1.0, doc="tau_c on p = 1 - exp(-|dk|)")
     curvature_scale: float = param(1.0, doc="lam_c")
+    time_cost: float = param(
+        0.0,
+        unit="per step",
+        ge=0.0,
+        doc="a cost charged every control step of the episode (0.25 s), its last one included: "
+        "not a published term, for probing a faster robot (0: none, the term is left out)",
+    )
 
     @functools.cached_property
     def scalars(self) -> tuple[float, float, float, float, float, float]:

@@ -24,8 +24,12 @@ def numpy_terms(spec, d_min, collided, reached, dist_prev, dist_now, last4):
             p > spec.curvature_threshold, spec.curvature_scale * p, 0.0
         )
     total = event + discomfort + progress + curvature
-    return {"event": event, "discomfort": discomfort, "progress": progress,
-            "curvature": curvature, "total": total}  # fmt: skip
+    terms = {"event": event, "discomfort": discomfort, "progress": progress,
+             "curvature": curvature}  # fmt: skip
+    if spec.time_cost:  # a probe's term, every step; absent at 0
+        terms["time"] = np.full_like(progress, -spec.time_cost)
+        total = total + terms["time"]
+    return {**terms, "total": total}
 
 
 def random_inputs(rng, n):
@@ -41,7 +45,12 @@ def random_inputs(rng, n):
 
 def test_terms_match_the_numpy_formulas_bit_for_bit():
     rng = np.random.default_rng(0)
-    specs = (RewardSpec(), PUBLISHED_REWARD, RewardSpec(w_smooth=0.2, progress=-0.5))
+    specs = (
+        RewardSpec(),
+        PUBLISHED_REWARD,
+        RewardSpec(w_smooth=0.2, progress=-0.5),
+        RewardSpec(w_smooth=0.2, time_cost=0.1),
+    )
     for spec in specs:
         args = random_inputs(rng, 200)
         got = reward_terms(spec, *args)
@@ -49,6 +58,17 @@ def test_terms_match_the_numpy_formulas_bit_for_bit():
         assert list(got) == list(want)
         for key in want:
             assert got[key].tobytes() == want[key].tobytes(), key
+
+
+def test_a_time_cost_takes_the_same_from_every_step_and_is_absent_at_zero():
+    rng = np.random.default_rng(2)
+    args = random_inputs(rng, 50)
+    without = reward_terms(RewardSpec(), *args)
+    with_cost = reward_terms(RewardSpec(time_cost=0.05), *args)
+    assert "time" not in without and set(with_cost) == {*without, "time"}
+    assert np.array_equal(with_cost["time"], np.full(50, -0.05))
+    finite = np.isfinite(without["total"])
+    assert np.allclose(with_cost["total"][finite], without["total"][finite] - 0.05)
 
 
 def test_a_batch_of_worlds_gives_each_world_its_terms():
