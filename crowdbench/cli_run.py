@@ -93,4 +93,46 @@ def run(args: argparse.Namespace) -> int:
         address=args.address,
     )
     print(f"results: {path}")
-    return 0
+    n_seeds = args.seeds if args.seeds is not None else scenario.protocol.seeds
+    n_eps = args.episodes if args.episodes is not None else scenario.protocol.episodes
+    s0 = args.first_seed if args.first_seed is not None else scenario.protocol.first_seed
+    return planner_errors(path, scenario.digest(), [p.label for p in planners], s0, n_seeds, n_eps)
+
+
+def planner_errors(
+    path: Any, digest: str, labels: list[str], first_seed: int, seeds: int, episodes: int
+) -> int:
+    """Say on stderr which planners ended episodes of the protocol in ``planner_error``.
+
+    One line per such planner: how many of its episodes, and the first one's reason (the
+    records hold every one). Returns the exit status: 2 when a planner could not be built
+    (a bad value, such as a checkpoint path that names no file: the same for every episode),
+    1 when a planner failed every episode another way (its code raises), else 0, warnings
+    or not.
+    """
+    import sys
+
+    from crowdbench.episodes import NOT_BUILT
+    from crowdbench.results import in_protocol, read_results, unique_records
+
+    keep = in_protocol(first_seed, seeds, episodes)
+    records = [
+        r for r in unique_records(read_results(path)) if r["scenario_hash"] == digest and keep(r)
+    ]
+    status = 0
+    for label in labels:
+        mine = [r for r in records if r["planner"] == label]
+        failed = [r for r in mine if r["outcome"] == "planner_error"]
+        if not failed:
+            continue
+        first = min(failed, key=lambda r: (r["seed"], r["episode"], r["robot"]))
+        print(
+            f"crowdbench run: {label}: {len(failed)} of {len(mine)} robot-episodes ended in "
+            f"planner_error; the first (seed {first['seed']}, episode {first['episode']}): "
+            f"{first['reason']}",
+            file=sys.stderr,
+        )
+        if len(failed) == len(mine):
+            unbuilt = all(NOT_BUILT in (r["reason"] or "") for r in failed)
+            status = max(status, 2 if unbuilt else 1)
+    return status

@@ -59,6 +59,10 @@ class Built:
 Watch = Callable[[], contextlib.AbstractContextManager[None]]
 
 
+NOT_BUILT = "could not be built"
+"""What the reason of a planner error says when the planner's constructor failed."""
+
+
 def build_sim(scenario: Scenario, choice: PlannerChoice, watch: Watch = pool.watch) -> Built | str:
     """Build ``choice`` and its sim; the reason as a string when the planner's code fails.
 
@@ -78,7 +82,7 @@ def build_sim(scenario: Scenario, choice: PlannerChoice, watch: Watch = pool.wat
             }
             json.dumps(identity)  # records are JSON: fail here, not in the parent's write
     except BaseException as exc:  # noqa: BLE001 - any failure of plugin code is the planner's
-        return cut_reason(f"planner {choice.label} could not be built: {pool.describe(exc)}")
+        return cut_reason(f"planner {choice.label} {NOT_BUILT}: {pool.describe(exc)}")
     try:
         sim = CrowdSim(scenario, robot_planner=planner)
     except Exception as exc:  # noqa: BLE001 - values that validate but do not build a scene

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -132,3 +133,34 @@ def test_train_export_from_a_missing_state_is_a_clear_error(tmp_path, capsys):
     args = ["train", str(config), "--out", str(tmp_path / "run"), "--export-from", str(state)]
     assert main(args) == 2
     assert f"export_from: {state}: no such training state" in capsys.readouterr().err
+
+
+def _run(tmp_path, name, *planners, episodes="2"):
+    args = ["run", "low_density", "--seeds", "1", "--episodes", episodes, "--workers", "1"]
+    for planner in planners:
+        args += ["--planner", planner]
+    return main([*args, "--out", str(tmp_path / name), "--no-progress"])
+
+
+def test_a_run_says_which_planners_failed_and_exits_non_zero_when_one_always_did(tmp_path, capsys):
+    """A planner error is recorded and the run goes on; the command then says so on stderr."""
+    # a checkpoint path that names no file: the planner is never built, a bad value (2)
+    assert _run(tmp_path, "a", "intention_gru:checkpoint=nothere.pt", "linear") == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        "crowdbench run: intention_gru(checkpoint=nothere.pt): 2 of 2 robot-episodes ended in "
+        "planner_error; the first (seed 0, episode 0): planner "
+        "intention_gru(checkpoint=nothere.pt) could not be built: FileNotFoundError: "
+        "IntentionGRU: no checkpoint at nothere.pt; train one with `crowdbench train "
+        "training/intention_gru_high.yaml` and copy its NAME.pt there, or pass checkpoint=PATH"
+    ]
+    # code that raises in every episode: the planner's fault, and the command's status 1
+    assert _run(tmp_path, "b", "faulty:Raises") == 1
+    assert "faulty:Raises: 2 of 2 robot-episodes ended in planner_error" in capsys.readouterr().err
+    # some episodes only: a result to report, not a failed run (0), with the warning
+    assert _run(tmp_path, "c", "faulty:Segfaults", episodes="6") == 0
+    err = capsys.readouterr().err
+    assert re.search(r"faulty:Segfaults: [1-5] of 6 robot-episodes ended in planner_error", err)
+    # none: nothing said
+    assert _run(tmp_path, "d", "linear") == 0
+    assert capsys.readouterr().err == ""
