@@ -224,6 +224,11 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
+def _takes_mapping(tp: Any) -> bool:
+    """Whether a YAML mapping is the form of ``tp``: a dataclass or a dict type."""
+    return dataclasses.is_dataclass(tp) or get_origin(tp) in (dict, Mapping) or tp is dict
+
+
 def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
     origin = get_origin(tp)
     if tp is Any:
@@ -236,7 +241,13 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
             try:
                 return _convert(arg, value, source, key)
             except ConfigError as exc:
-                errors.append(str(exc))
+                errors.append((arg, str(exc)))
+        if isinstance(value, Mapping):
+            # one member takes a mapping (``str | PlannerRef``): its error says what is wrong
+            # inside it (an unknown key, a bad value), where "expected A | B" would not
+            mappings = [e for arg, e in errors if _takes_mapping(arg)]
+            if len(mappings) == 1:
+                raise ConfigError(mappings[0])
         raise ConfigError(f"{source}: {key}: expected {_type_name(tp)}, got {_kind(value)}")
     if tp is type(None):
         if value is None:

@@ -67,6 +67,15 @@ BAD = {
         + "}}]\n",
         ["planners[0]", "1000000 settings", "10000"],
     ),
+    # a planner's parameters beside its name instead of under params: the mapping's own error
+    "planner_params_flat": (
+        GOOD.replace("{count: 5, planner: linear}", "{count: 5, planner: {name: orca, x: 2}}"),
+        ["humans[0].planner.x", "unknown key (allowed: name, params)"],
+    ),
+    "planner_under_test_params_flat": (
+        GOOD + "planners: [{name: linear, fraction: 0.3}]\n",
+        ["planners[0].fraction", "unknown key (allowed: name, params, sweep)"],
+    ),
     "start_noise_reversed": (
         GOOD.replace("radius: 4.0", "radius: 4.0, start_noise: [1, 0]"),
         ["layout", "start_noise"],
