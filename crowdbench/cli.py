@@ -74,8 +74,28 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message} (see --help)")
 
 
+class _Version(argparse.Action):
+    """``--version``: the version and commit of :func:`crowdbench.provenance.code_version`.
+
+    Asked only when given (it runs git), not each time the parser is built.
+    """
+
+    def __call__(self, parser: Any, namespace: Any, values: Any, option: Any = None) -> None:
+        from crowdbench.provenance import code_version
+
+        code = code_version()
+        print(f"crowdbench {code['version']} (commit {code['commit']})")
+        parser.exit(0)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="crowdbench", description="Benchmark robot navigation in crowds.")
+    p.add_argument(
+        "--version",
+        action=_Version,
+        nargs=0,
+        help="print the version and the commit that results record, and exit",
+    )
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for command in COMMANDS.values():

@@ -82,9 +82,16 @@ def resolve(name: str) -> type[Planner]:
         for part in attr.split("."):
             obj = getattr(obj, part)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - a module that fails to import
+        where = f"{name!r}" if target == name else f"{name!r} from {target!r}"
+        hint = ""
+        if isinstance(exc, ModuleNotFoundError) and exc.name == module_name.split(".")[0]:
+            hint = (
+                f" (is the folder holding {exc.name} on PYTHONPATH? `python -m crowdbench` "
+                "searches the current folder)"
+            )
         raise UnknownPlannerError(
-            f"cannot load planner {name!r} from {target!r}: {type(exc).__name__}: "
-            f"{' '.join(str(exc).split())[:300]}"
+            f"cannot load planner {where}: {type(exc).__name__}: "
+            f"{' '.join(str(exc).split())[:300]}{hint}"
         ) from None
     if not (isinstance(obj, type) and issubclass(obj, Planner)):
         raise UnknownPlannerError(f"{target!r} is not a crowdbench.Planner subclass")

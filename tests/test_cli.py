@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -164,3 +165,33 @@ def test_a_run_says_which_planners_failed_and_exits_non_zero_when_one_always_did
     # none: nothing said
     assert _run(tmp_path, "d", "linear") == 0
     assert capsys.readouterr().err == ""
+
+
+def test_version_and_python_m_and_a_planner_module_not_found(tmp_path, capsys):
+    """--version names the commit; python -m crowdbench imports a planner from the folder."""
+    from crowdbench.provenance import code_version
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    code = code_version()
+    assert capsys.readouterr().out == f"crowdbench {code['version']} (commit {code['commit']})\n"
+    (tmp_path / "my_pkg").mkdir()
+    (tmp_path / "my_pkg" / "__init__.py").write_text("")
+    (tmp_path / "my_pkg" / "planner.py").write_text(
+        "from crowdbench import Planner\nfrom crowdbench.planner import preferred_velocity\n\n"
+        "class Straight(Planner):\n"
+        "    def act(self, obs):\n"
+        "        return preferred_velocity(obs)\n"
+    )
+    args = ["run", "low_density", "--planner", "my_pkg.planner:Straight", "--seeds", "1"]
+    args += ["--episodes", "1", "--workers", "1", "--no-progress", "--out", "r"]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    found = subprocess.run(
+        [sys.executable, "-m", "crowdbench", *args], cwd=tmp_path, env=env, capture_output=True
+    )
+    assert found.returncode == 0, found.stderr
+    assert (tmp_path / "r" / "results.jsonl").is_file()
+    # the console script's main, from another folder: not found, and the error says why
+    assert main([*args[:3], "nowhere_pkg.planner:Straight", *args[4:]]) == 2
+    assert "is the folder holding nowhere_pkg on PYTHONPATH?" in capsys.readouterr().err
