@@ -42,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
     from crowdbench.charts import leaderboard_charts
 
     boards = leaderboard.build_boards(records, manifest, allow_mixed=args.allow_mixed)
+    for line in leaderboard.uneven_rows(records):
+        warn(line)
     lost = leaderboard.dropped_suites(boards, args.out)
     if lost:
         warn(

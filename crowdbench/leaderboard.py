@@ -169,6 +169,52 @@ def build_boards(
     return boards
 
 
+def uneven_rows(records: Iterable[ResultRecord]) -> list[str]:
+    """A line per suite whose rows were not all played on the same episodes, else nothing.
+
+    A board ranks its rows by scores over their own seeds and episodes: rows of one results
+    folder fed runs of different ``--seeds``, ``--episodes`` or ``--first-seed`` met other
+    scenes, and their ranking says less than it seems. The line gives each row's.
+    """
+    played: dict[str, dict[str, set[tuple[int, int]]]] = defaultdict(lambda: defaultdict(set))
+    for r in records:
+        played[r["suite"]][r["planner"]].add((int(r["seed"]), int(r["episode"])))
+    lines = []
+    for suite, rows in sorted(played.items()):
+        if len({frozenset(eps) for eps in rows.values()}) < 2:
+            continue
+        each = "; ".join(f"{planner}: {_protocol(eps)}" for planner, eps in sorted(rows.items()))
+        lines.append(
+            f"{suite}: its rows were not played on the same episodes ({each}), so their "
+            "ranking compares different scenes: give every planner the same --seeds, "
+            "--episodes and --first-seed"
+        )
+    return lines
+
+
+def _protocol(episodes: set[tuple[int, int]]) -> str:
+    """``seeds 0-2, 5; 2-10 episodes each`` of a set of ``(seed, episode)``."""
+    per_seed: dict[int, int] = defaultdict(int)
+    for seed, _ in episodes:
+        per_seed[seed] += 1
+    counts = sorted(set(per_seed.values()))
+    many = str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+    word = "seed" if len(per_seed) == 1 else "seeds"
+    noun = "episode" if many == "1" else "episodes"
+    return f"{word} {_ranges(sorted(per_seed))}, {many} {noun} each"
+
+
+def _ranges(values: list[int]) -> str:
+    """``0-2, 5`` of sorted integers."""
+    spans: list[list[int]] = []
+    for v in values:
+        if spans and v == spans[-1][1] + 1:
+            spans[-1][1] = v
+        else:
+            spans.append([v, v])
+    return ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in spans)
+
+
 def _nan_low(x: float) -> float:
     return -math.inf if math.isnan(x) else x
 

@@ -218,3 +218,37 @@ def test_tex_markup_in_names_is_drawn_as_text(tmp_path, capsys):
     written = sorted(p.name for p in (tmp_path / "lb").iterdir())
     assert written == ["leaderboard.csv", "leaderboard.html", "leaderboard.json", "leaderboard.md"]
     assert "data:image/png;base64," in (tmp_path / "lb" / "leaderboard.html").read_text()
+
+
+def test_rows_played_on_different_episodes_are_named():
+    from crowdbench.leaderboard import uneven_rows
+
+    def recs(planner, seeds, episodes, suite="s"):
+        return [
+            {"suite": suite, "planner": planner, "seed": s, "episode": k}
+            for s in seeds
+            for k in range(episodes)
+        ]
+
+    even = recs("orca", [0, 1], 3) + recs("linear", [0, 1], 3) + recs("orca", [4], 1, "t")
+    assert uneven_rows(even) == []
+    uneven = even + recs("slow", [0, 1, 2], 2) + recs("slow", [5], 10)
+    assert uneven_rows(uneven) == [
+        "s: its rows were not played on the same episodes (linear: seeds 0-1, 3 episodes each; "
+        "orca: seeds 0-1, 3 episodes each; slow: seeds 0-2, 5, 2-10 episodes each), so their "
+        "ranking compares different scenes: give every planner the same --seeds, --episodes "
+        "and --first-seed"
+    ]
+
+
+def test_the_command_warns_of_uneven_rows(tmp_path, capsys):
+    from crowdbench.cli import main
+
+    out = str(tmp_path / "r")
+    base = ["run", "low_density", "--workers", "1", "--no-progress", "--out", out]
+    assert main([*base, "--planner", "linear", "--seeds", "1", "--episodes", "2"]) == 0
+    assert main([*base, "--planner", "orca", "--seeds", "1", "--episodes", "1"]) == 0
+    assert main(["leaderboard", out, "--out", str(tmp_path / "lb"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: low_density: its rows were not played on the same episodes" in err
+    assert "linear: seed 0, 2 episodes each; orca: seed 0, 1 episode each" in err
