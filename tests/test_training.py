@@ -539,7 +539,11 @@ def test_path_statistics_tell_a_straight_path_from_a_kinked_or_creeping_one():
 
 
 _TRAINING = Path(__file__).resolve().parents[1] / "training"
-TRAINING_CONFIGS = sorted([*_TRAINING.glob("*.yaml"), *_TRAINING.glob("probes/*.yaml")])
+TRAINING_CONFIGS = sorted(
+    p
+    for p in [*_TRAINING.glob("*.yaml"), *_TRAINING.glob("probes/*.yaml")]
+    if p.name != "lineages.yaml"  # the chains of runs (tests/test_lineage.py), not a config
+)
 
 
 @pytest.mark.parametrize("path", TRAINING_CONFIGS, ids=lambda p: p.stem)
@@ -761,3 +765,20 @@ def test_min_std_floors_the_std_sampled_from_and_exported_and_is_absent_by_defau
     source = train(_tiny_config(tmp_path), tmp_path / "source")
     with pytest.raises(ConfigError, match="warm_start_std 0.1 m/s is below min_std 0.2 m/s"):
         load_config(_tiny_config(tmp_path, init_from=str(source), warm_start_std=0.1, min_std=0.2))
+
+
+def test_a_resumed_runs_console_counts_on_from_the_run(tmp_path, capsys):
+    """rsl-rl's block says the run's steps after a resume, not the session's."""
+    import re
+
+    from crowdbench.training.train import train
+
+    out = tmp_path / "run"
+    train(_tiny_config(tmp_path, print_every=1), out)
+    capsys.readouterr()
+    train(_tiny_config(tmp_path, print_every=1), out, total_steps=96)
+    said = capsys.readouterr().out
+    assert re.search(r"Total steps:\s+96\b", said), said[-2000:]
+    assert not re.search(r"Total steps:\s+32\b", said)
+    # and the folder's config.yaml says what the run is now trained to
+    assert yaml.safe_load((out / "config.yaml").read_text())["total_steps"] == 96

@@ -185,6 +185,11 @@ class CrowdRunner(OnPolicyRunner):
             self._writer_ready = True
         steps_per_env = self.cfg["num_steps_per_env"]
         start_it = self.iterations_done
+        # rsl-rl's console block counts steps and time from its own zero: a resumed run's
+        # "Total steps" and "Time elapsed" go on from the run's (and its ETA, with start_it 0,
+        # from the run's mean iteration time)
+        self.logger.tot_timesteps = self.env_steps
+        self.logger.tot_time = self.wall_time
         total_it = start_it + num_learning_iterations
         for it in range(start_it, total_it):
             start = time.time()
@@ -211,7 +216,7 @@ class CrowdRunner(OnPolicyRunner):
             with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
                 self.logger.log(
                     it=it,
-                    start_it=start_it,
+                    start_it=0,
                     total_it=total_it,
                     collect_time=collect_time,
                     learn_time=learn_time,

@@ -8,7 +8,9 @@ is an error naming the file.
 
 A run folder ``OUT`` holds:
 
-* ``config.yaml``: the config the run started with;
+* ``config.yaml``: the run's config: the one it started with, with what a resumed session
+  may change (``total_steps`` from ``--steps``, the threads: ``OPERATIONAL_KEYS``) as the last
+  session set it;
 * ``checkpoints/last.pt``: the training state, rewritten atomically every
   ``checkpoint_minutes`` of wall time and at the end (a killed run loses at most that much);
   ``train(..., resume=True)`` continues from it, on fresh episodes;
@@ -218,6 +220,8 @@ def train(
         before = (saved.get("ppo") or {}).get("learning_rate_steps") or {}
         if before != cfg.ppo.learning_rate_steps:  # a later rate change: the past stays as it was
             amend_schedule(out, saved, cfg, trained)
+        elif saved != to_dict(cfg):  # --steps or threads changed: the file says them as now
+            (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
     if not (resume and ckpt.exists()):
         (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
     runner, env = make_runner(cfg, out / "tb")
