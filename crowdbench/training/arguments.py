@@ -27,7 +27,10 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("config", help="training config YAML (see training/)")
     parser.add_argument("--out", help="run folder (default: runs/train/<config name>)")
     parser.add_argument(
-        "--steps", type=positive_int, help="total environment steps (overrides config)"
+        "--steps",
+        type=positive_int,
+        help="total environment steps (overrides config), rounded up to whole PPO iterations "
+        "of num_envs x ppo.num_steps_per_env steps (480 in the shipped configs)",
     )
     parser.add_argument("--no-resume", action="store_true", help="start over in --out")
     parser.add_argument(
