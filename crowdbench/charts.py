@@ -69,6 +69,19 @@ BAR_INCHES = 0.42
 """Height of one planner's bar (in)."""
 
 
+LABEL_CHARS = 56
+"""Longest planner label a chart prints whole; a longer one (a checkpoint path) keeps its
+start and end: the axes would otherwise shrink to nothing beside it."""
+
+
+def _label(text: str, limit: int = LABEL_CHARS) -> str:
+    """``text``, or its first and last characters around an ellipsis when longer than ``limit``."""
+    if len(text) <= limit:
+        return text
+    head = (limit - 1) // 2
+    return text[:head] + "\u2026" + text[len(text) - (limit - 1 - head) :]
+
+
 @plain_text
 def _png(fig: Figure) -> str:
     """The figure as a base64 PNG data URI."""
@@ -106,7 +119,8 @@ def composite_chart(board: Board, weights: Weights = DEFAULT_WEIGHTS) -> Figure:
         f = r.mean("F")
         text = "-" if math.isnan(f) else f"{f:.3f}"
         ax.text(total + 0.01, yi, text, va="center", fontsize=8.5)
-    ax.set_yticks(y, [r.planner if not r.training else f"{r.planner} ({r.training})" for r in rows])
+    names = [r.planner if not r.training else f"{r.planner} ({r.training})" for r in rows]
+    ax.set_yticks(y, [_label(name) for name in names])
     ax.set_xlim(0, 1.08)
     ax.set_xlabel("composite score F (the bar) = sum of weighted scores")
     ax.set_title(f"{board.suite}: composite F and its weighted parts", fontsize=10)
@@ -129,7 +143,7 @@ def radar_chart(board: Board) -> Figure:
         color = PLANNER_COLORS[i % len(PLANNER_COLORS)]
         ls = "-" if i < len(PLANNER_COLORS) else "--"
         vals = np.concatenate([values, values[:1]])
-        ax.plot(closed, vals, color=color, lw=1.6, ls=ls, label=r.planner)
+        ax.plot(closed, vals, color=color, lw=1.6, ls=ls, label=_label(r.planner))
         ax.fill(closed, vals, color=color, alpha=0.08)
     ax.set_theta_offset(np.pi / 2)  # safety, the heaviest weight, at the top; then clockwise
     ax.set_theta_direction(-1)

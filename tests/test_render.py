@@ -568,3 +568,21 @@ def test_render_and_verify_never_import_a_module_a_results_file_names(results, t
         assert not (tmp_path / "IMPORTED").exists() and "planted" not in sys.modules
     finally:
         sys.path.remove(str(tmp_path))
+
+
+def test_a_long_planner_label_is_cut_in_the_middle_and_draws_without_warning(tmp_path):
+    import warnings
+
+    path = "intention_gru_traj(checkpoint=runs/probes/time_eval/exports/time02_1000320.pt)"
+    cut = charts._label(path)
+    assert len(cut) == charts.LABEL_CHARS and cut.startswith("intention_gru_traj(check")
+    assert cut.endswith("time02_1000320.pt)") and "\u2026" in cut
+    assert charts._label("orca") == "orca"
+    write_manifest(tmp_path, SPEC)
+    manifest = json.loads((tmp_path / "scenarios.json").read_text())
+    names = ["orca"] + [path.replace("02", str(n)) for n in range(4)]
+    recs = [{**_rec(name, 0, k, "success"), "training": "high_density"} for name in names
+            for k in range(3)]  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's "axes sizes collapsed to zero" among them
+        charts.leaderboard_charts(lb.build_boards(recs, manifest))
