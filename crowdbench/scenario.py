@@ -22,9 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from crowdbench.config import ConfigError, build, load_yaml, param, to_dict, yaml_problem
+from crowdbench.config import ConfigError, build, param, read_yaml, to_dict
 from crowdbench.layouts import LAYOUTS, CircleCrossing, Layout
 from crowdbench.placement import PLACEMENT_TRIES
 from crowdbench.resources import shipped_suites  # the suites, found through importlib.resources
@@ -359,7 +358,7 @@ def suite_data(path: str | Path, _chain: tuple[Path, ...] = ()) -> Any:
     What the file holds, as it is, when it is not a mapping with ``extends:``.
     """
     path = Path(path)
-    data = _read_yaml(path)
+    data = read_yaml(path, "suite file")
     if not isinstance(data, Mapping) or "extends" not in data:
         return data  # from_dict names a non-mapping itself
     base = data["extends"]
@@ -393,21 +392,6 @@ def _merge(base: Any, over: Any) -> Any:
     for key, value in over.items():
         out[key] = _merge(base[key], value) if key in base else value
     return out
-
-
-def _read_yaml(path: Path) -> Any:
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, not a suite file") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    try:
-        return load_yaml(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
 
 
 def resolve_scenario(scenario: str | Path | Scenario | Mapping[str, Any]) -> Scenario:

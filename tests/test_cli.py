@@ -28,7 +28,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
             ("run", "low_density", "--planner", "nope", "--out", "X"),
             "unknown planner 'nope' (available: ",
         ),
-        (("run", "missing.yaml", "--planner", "orca", "--out", "X"), "no such file"),
+        (("run", "missing.yaml", "--planner", "orca", "--out", "X"), "no such suite file"),
         (
             ("run", "low_density", "--planner", "orca", "--seeds", "0", "--out", "X"),
             "seeds: must be >= 1",
@@ -40,7 +40,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (("run", "low_density", "--planner", "orca:horizon=2", "--out", "X"), "unknown key"),
         (("run", "low_density", "--planner", "orca", "--planner", "orca", "--out", "X"), "twice"),
         (("leaderboard", "nowhere", "--out", "X"), "no such results file"),
-        (("scenarios", "validate", "missing.yaml"), "no such file"),
+        (("scenarios", "validate", "missing.yaml"), "no such suite file"),
         (("frobnicate",), "invalid choice"),
     ],
 )

@@ -102,7 +102,7 @@ def test_non_utf8_and_missing_file(tmp_path):
     path.write_bytes(GOOD.encode() + b"description: caf\xe9\n")
     with pytest.raises(ConfigError, match="not UTF-8"):
         load(path)
-    with pytest.raises(ConfigError, match="no such file"):
+    with pytest.raises(ConfigError, match="no such suite file"):
         load(tmp_path / "absent.yaml")
 
 

@@ -53,7 +53,7 @@ from typing import Any
 
 import yaml
 
-from crowdbench.config import ConfigError, load_yaml, to_dict, yaml_problem
+from crowdbench.config import ConfigError, load_yaml, read_yaml, to_dict
 
 HERE = Path(__file__).resolve().parent
 LINEAGES = HERE / "lineages.yaml"
@@ -154,13 +154,8 @@ def load_plan(path: str | Path = LINEAGES) -> Plan:
     other than ``state`` or ``policy``, or a cycle of starts.
     """
     path = Path(path)
-    try:
-        data = load_yaml(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such lineages file") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
-    data = _mapping(path, "<top>", data, {"runs", "shipped"}, {"runs", "shipped"})
+    top = {"runs", "shipped"}
+    data = _mapping(path, "<top>", read_yaml(path, "lineages file"), top, top)
     runs_data = _mapping(path, "runs", data["runs"], set(data["runs"] or {}), set())
     runs: dict[str, Run] = {}
     for name, entry in runs_data.items():

@@ -11,16 +11,13 @@ import dataclasses
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-
 from crowdbench.config import (
     FILE_NAME,
     ConfigError,
     build,
-    load_yaml,
     param,
+    read_yaml,
     to_dict,
-    yaml_problem,
 )
 from crowdbench.scenario import Scenario, resolve_scenario
 from crowdbench.training.learner import learner_of
@@ -176,14 +173,7 @@ class TrainConfig:
 
 def load_config(path: str | Path) -> TrainConfig:
     """Read and validate a training config YAML."""
-    path = Path(path)
-    try:
-        data = load_yaml(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such training config") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
-    return build(TrainConfig, data, str(path))
+    return build(TrainConfig, read_yaml(path, "training config"), str(path))
 
 
 def training_scenario(cfg: TrainConfig) -> Scenario:

@@ -49,10 +49,9 @@ from typing import Any
 
 import numpy as np
 import torch
-import yaml
 from torch import nn
 
-from crowdbench.config import ConfigError, build, load_yaml, param, to_dict, yaml_problem
+from crowdbench.config import ConfigError, build, param, read_yaml, to_dict
 
 ROBOT_FEATURES = 9
 """Length of the robot node: see :func:`robot_features`."""
@@ -108,13 +107,7 @@ def load_model_config(model: str | Path | Mapping[str, Any] | ModelConfig) -> Mo
             names = sorted(p.stem.removeprefix("intention_gru_") for p in CONFIG_DIR.glob("*.yaml"))
             raise ConfigError(f"{model}: no such model size (shipped: {', '.join(names)})")
         path = shipped
-    try:
-        data = load_yaml(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such model config") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: {yaml_problem(exc)}") from None
-    return build(ModelConfig, data, str(path))
+    return build(ModelConfig, read_yaml(path, "model config"), str(path))
 
 
 def robot_features(obs: Mapping[str, np.ndarray]) -> np.ndarray:
