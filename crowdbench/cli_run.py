@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 from crowdbench.cli_args import UsageError, protocol_int, timeout_seconds, workers_int
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def planner_errors(
-    path: Any, digest: str, labels: list[str], first_seed: int, seeds: int, episodes: int
+    path: Path, digest: str, labels: list[str], first_seed: int, seeds: int, episodes: int
 ) -> int:
     """Say on stderr which planners ended episodes of the protocol in ``planner_error``.
 

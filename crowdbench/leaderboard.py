@@ -193,7 +193,7 @@ def uneven_rows(records: Iterable[ResultRecord]) -> list[str]:
 
 
 def _protocol(episodes: set[tuple[int, int]]) -> str:
-    """``seeds 0-2, 5; 2-10 episodes each`` of a set of ``(seed, episode)``."""
+    """``seeds 0-2, 5, 2-10 episodes each`` of a set of ``(seed, episode)``."""
     per_seed: dict[int, int] = defaultdict(int)
     for seed, _ in episodes:
         per_seed[seed] += 1
