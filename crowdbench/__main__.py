@@ -1,6 +1,6 @@
 """``python -m crowdbench``: the ``crowdbench`` command, with the current folder importable.
 
-Python puts the current folder on ``sys.path`` for ``-m`` (a console script does not), so a
+Python searches the current folder for imports under ``-m`` (a console script does not), so a
 planner in a package beside you loads as ``--planner my_pkg.planner:Slow`` without installing.
 """
 
