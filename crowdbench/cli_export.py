@@ -13,7 +13,11 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "export", help="write a trained policy for use outside Python"
     )
     ex.add_argument("checkpoint", help="policy checkpoint (.pt) written by crowdbench train")
-    ex.add_argument("--onnx", action="store_true", required=True, help="write ONNX")
+    ex.add_argument(
+        "--onnx",
+        action="store_true",
+        help="write ONNX (the one format, and the default: the flag may be left out)",
+    )
     ex.add_argument("--out", help="output file (default: CHECKPOINT with .onnx)")
     return ex
 

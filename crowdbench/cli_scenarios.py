@@ -15,7 +15,14 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sc: argparse.ArgumentParser = sub.add_parser(
         "scenarios", help="list shipped suites, or validate suite files"
     )
-    sc.add_argument("action", nargs="?", default="list", choices=["list", "validate"])
+    sc.add_argument(
+        "action",
+        nargs="?",
+        default="list",
+        choices=["list", "validate"],
+        help="list: the shipped suites, a line each (the default); validate: check suite "
+        "files (default: the shipped ones), a line each, exit 2 if one does not load",
+    )
     sc.add_argument("files", nargs="*", help="suite files to validate")
     return sc
 

@@ -224,6 +224,17 @@ def test_onnx_matches_torch(tiny_checkpoint, tmp_path):
     assert math.isfinite(float(np.abs(a_onnx).sum()))
 
 
+def test_the_export_command_writes_onnx_with_or_without_the_flag(tiny_checkpoint, tmp_path, capsys):
+    pytest.importorskip("onnx")
+    from crowdbench.cli import main
+
+    assert main(["export", str(tiny_checkpoint)]) == 0
+    assert tiny_checkpoint.with_suffix(".onnx").is_file()
+    out = tmp_path / "named.onnx"
+    assert main(["export", str(tiny_checkpoint), "--onnx", "--out", str(out)]) == 0
+    assert out.is_file() and f"wrote {out}" in capsys.readouterr().out
+
+
 def test_bad_checkpoint_files_are_one_clear_error(tmp_path):
     import torch
 
