@@ -206,6 +206,11 @@ def run_suite(
     total = len(choices) * n_seeds * n_eps
     workers = workers or os.cpu_count() or 1
     bar = _progress(total, len(done), progress, f"{scenario.name}")
+    if len(done) < total:
+        # a fresh machine's first episodes compile the numba kernels (tens of seconds), and
+        # the bar's first ETA then reads as hours: say so until one episode is in
+        bar.set_postfix_str(COMPILING, refresh=True)
+    first = True
     try:
         stream = (
             execute(scenario, choices, list(jobs), planner_timeout, address)
@@ -217,6 +222,9 @@ def run_suite(
                 fd, record_lines(records)
             )  # one write of whole lines: O_APPEND keeps them whole
             os.fsync(fd)
+            if first:
+                bar.set_postfix_str("", refresh=False)
+                first = False
             bar.update(1)
     finally:
         os.close(fd)
@@ -277,6 +285,8 @@ def execute_local(
             yield result
 
 
+COMPILING = "on a fresh machine the first episodes compile numba kernels (~30 s)"
+"""What the progress bar says until the run's first episode is in."""
 MAX_EPISODE_STEPS = 1_000_000  # control steps of one episode: time_limit / dt
 MAX_PLANNER_TIMEOUT = 86_400.0  # s
 MAX_WORKERS = 256  # worker processes of a local run

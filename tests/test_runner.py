@@ -202,3 +202,16 @@ def test_hand_edited_records_are_one_line_errors(tmp_path, capsys, edit, fragmen
         err = capsys.readouterr().err.strip()
         assert "line 2: malformed episode record" in err and fragment in err, err
         assert len(err.splitlines()) == 1
+
+
+def test_the_bar_says_the_first_episodes_may_compile_until_one_is_in(tmp_path, capsys):
+    from crowdbench.runner import COMPILING
+
+    spec = resolve_scenario("low_density")
+    run_suite(spec, ["linear"], tmp_path / "r", seeds=1, episodes=2, workers=1, progress=True)
+    frames = capsys.readouterr().err.split("\r")
+    assert any(COMPILING in f for f in frames)
+    assert COMPILING not in frames[-1]  # the last frame, every episode in, drops it
+    # a run with nothing left to play says nothing of compiling
+    run_suite(spec, ["linear"], tmp_path / "r", seeds=1, episodes=2, workers=1, progress=True)
+    assert COMPILING not in capsys.readouterr().err
