@@ -65,7 +65,7 @@ leaderboards: $(STAMP)
 	$(BIN)/crowdbench render runs/leaderboards/high_density --episode 0:7 $(FIGURE) \
 		--out leaderboards/high_density_episode.png
 
-LINTED := crowdbench planners tests bench training scenarios
+LINTED := crowdbench planners tests bench training scenarios build_hooks.py
 lint: $(STAMP)
 	$(BIN)/ruff check $(LINTED)
 	$(BIN)/ruff format --check $(LINTED)

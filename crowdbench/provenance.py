@@ -1,8 +1,16 @@
-"""What made a result: the package version and the commit of crowdbench's checkout.
+"""What made a result: the package version and the commit of the code that played it.
 
 Every record of a results file and every scenario manifest carries :func:`code_version`, so
 that a leaderboard can refuse results of different code (``crowdbench leaderboard
 --allow-mixed``) and ``crowdbench verify`` can say which code replayed them.
+
+The commit comes from git where crowdbench runs from its own checkout, and from the file
+:data:`BUILD_COMMIT_FILE` where it runs from a wheel: ``build_hooks.py`` (the build's
+``build_py`` and ``sdist`` commands) writes the checkout's commit there when the wheel or the
+sdist is built, so that results made with an installed wheel say which code made them.
+
+This module imports nothing of crowdbench at load time: the build loads it by its path, in a
+build environment that has neither crowdbench nor its dependencies.
 """
 
 from __future__ import annotations
@@ -11,10 +19,11 @@ import re
 import subprocess
 from pathlib import Path
 
-from crowdbench.version import __version__
-
 # the paths of the checkout whose uncommitted changes make a results file "+dirty"
 RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
+# written into the built package, beside this module: one line, the commit it was built from
+BUILD_COMMIT_FILE = "_build_commit.txt"
+UNKNOWN = "unknown"
 
 
 def short_commit(commit: str) -> str:
@@ -28,40 +37,60 @@ def short_commit(commit: str) -> str:
 
 
 def code_version(root: Path | None = None) -> dict[str, str]:
-    """The package version and, where the code is a git checkout of crowdbench, its commit.
+    """The package version and the commit of the code: its checkout's, or its build's.
+
+    ``root`` is the folder above the package (the checkout's top, or ``site-packages``).
+    """
+    from crowdbench.version import __version__
+
+    root = root or Path(__file__).resolve().parent.parent
+    commit = checkout_commit(root) or built_commit(root / "crowdbench")
+    return {"version": __version__, "commit": commit or UNKNOWN}
+
+
+def checkout_commit(root: Path) -> str | None:
+    """The commit of crowdbench's checkout at ``root``; None where ``root`` is not one.
 
     ``+dirty`` marks uncommitted changes to what makes results: the package, the planners (and
     their checkpoints), the suites and the pinned dependencies (:data:`RESULT_SOURCES`). Other
-    tracked files (training logs being written, README, tests) do not change an episode. An
-    installed wheel lies in ``site-packages``, whose folder may sit inside some other git
-    repository: only a folder holding crowdbench's own ``pyproject.toml`` is asked.
+    tracked files (training logs being written, README, tests) do not change an episode.
+
+    ``root`` must hold crowdbench's own ``pyproject.toml`` and be the top of its git work
+    tree: an installed wheel lies in ``site-packages``, and an unpacked sdist in some folder,
+    either of which may sit inside some other git repository, whose commit is not ours.
     """
-    root = root or Path(__file__).resolve().parent.parent
-    commit = "unknown"
-    if not _is_checkout(root):
-        return {"version": __version__, "commit": commit}
+    if not _names_crowdbench(root):
+        return None
     try:
-        out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
-        )
-        if out.returncode == 0:
-            commit = out.stdout.strip()
-            dirty = subprocess.run(
-                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--"]
-                + list(RESULT_SOURCES),
-                capture_output=True,
-                text=True,
-                timeout=5,
-            )
-            if dirty.stdout.strip():
-                commit += "+dirty"
+        top = _git(root, "rev-parse", "--show-toplevel")
+        if top is None or Path(top).resolve() != root.resolve():
+            return None
+        commit = _git(root, "rev-parse", "HEAD")
+        if commit is None:
+            return None
+        dirty = _git(root, "status", "--porcelain", "--untracked-files=no", "--", *RESULT_SOURCES)
     except (OSError, subprocess.SubprocessError):
-        pass
-    return {"version": __version__, "commit": commit}
+        return None
+    return commit + ("+dirty" if dirty else "")
 
 
-def _is_checkout(root: Path) -> bool:
-    """Whether ``root`` is crowdbench's source tree: its ``pyproject.toml`` names crowdbench."""
+def built_commit(package: Path) -> str | None:
+    """The commit the build wrote into ``package`` (:data:`BUILD_COMMIT_FILE`), if any."""
+    try:
+        commit = (package / BUILD_COMMIT_FILE).read_text().strip()
+    except OSError:
+        return None
+    return commit or None
+
+
+def _git(root: Path, *args: str) -> str | None:
+    """``git -C root ARGS``'s output, stripped; None where git fails."""
+    out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=5)
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def _names_crowdbench(root: Path) -> bool:
+    """Whether ``root``'s ``pyproject.toml`` is crowdbench's."""
     try:
         text = (root / "pyproject.toml").read_text()
     except OSError:

@@ -8,12 +8,14 @@ runs the README's first commands from an empty directory.
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import os
 import re
 import shutil
 import site
 import subprocess
 import sys
+import tarfile
 import tomllib
 import zipfile
 from pathlib import Path
@@ -171,14 +173,26 @@ def _venv_python(venv: Path) -> Path:
     return venv / "bin" / "python"
 
 
-@pytest.fixture(scope="module")
-def wheel(tmp_path_factory) -> Path:
-    """A wheel built from a copy of the checkout's files (no build isolation, no download)."""
-    src = tmp_path_factory.mktemp("src")
-    for f in _checkout_files():
-        (src / f).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(ROOT / f, src / f)
-    dist = tmp_path_factory.mktemp("dist")
+def _commit_all(folder: Path) -> str:
+    """``git init`` ``folder``, commit everything in it, and return the commit."""
+
+    def git(*args: str) -> str:
+        out = subprocess.run(
+            ["git", "-C", str(folder), "-c", "user.name=t", "-c", "user.email=t@t", *args],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        return out.stdout.strip()
+
+    git("init", "-q")
+    git("add", "-A")
+    git("commit", "-qm", "build")
+    return git("rev-parse", "HEAD")
+
+
+def _build_wheel(src: Path, dist: Path) -> Path:
+    """``pip wheel`` of ``src`` into ``dist`` (no build isolation, no download)."""
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation"]
         + ["--no-index", "-w", str(dist), str(src)],
@@ -188,6 +202,22 @@ def wheel(tmp_path_factory) -> Path:
     )
     (found,) = dist.glob("crowdbench-*.whl")
     return found
+
+
+@pytest.fixture(scope="module")
+def source(tmp_path_factory) -> tuple[Path, str]:
+    """A copy of the checkout's files, committed to a git repository of its own; its commit."""
+    src = tmp_path_factory.mktemp("src")
+    for f in _checkout_files():
+        (src / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, src / f)
+    return src, _commit_all(src)
+
+
+@pytest.fixture(scope="module")
+def wheel(source, tmp_path_factory) -> Path:
+    """A wheel built from that copy."""
+    return _build_wheel(source[0], tmp_path_factory.mktemp("dist"))
 
 
 @pytest.fixture(scope="module")
@@ -224,7 +254,41 @@ def test_wheel_holds_the_package_files(wheel):
 
 
 @pytest.mark.slow
-def test_installed_wheel_runs_a_suite_from_an_empty_directory(installed, tmp_path):
+def test_the_wheel_carries_the_commit_it_was_built_from(source, wheel):
+    commit = source[1]
+    assert zipfile.ZipFile(wheel).read("crowdbench/_build_commit.txt").decode() == commit + "\n"
+
+
+@pytest.mark.slow
+def test_a_wheel_built_from_the_sdist_carries_the_commit(source, tmp_path):
+    """pip and ``python -m build`` build the wheel from the sdist, which has no ``.git``; an
+    sdist unpacked inside another git repository must not take that repository's commit."""
+    src, commit = source
+    sdists = tmp_path / "sdist"
+    subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            f"from setuptools import build_meta; build_meta.build_sdist({str(sdists)!r})",
+        ],
+        cwd=src,
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    (sdist,) = sdists.glob("crowdbench-*.tar.gz")
+    other = tmp_path / "their_repo"
+    other.mkdir()
+    with tarfile.open(sdist) as tar:
+        tar.extractall(other, filter="data")
+    assert _commit_all(other) != commit
+    (unpacked,) = other.glob("crowdbench-*")
+    found = _build_wheel(unpacked, tmp_path / "dist")
+    assert zipfile.ZipFile(found).read("crowdbench/_build_commit.txt").decode() == commit + "\n"
+
+
+@pytest.mark.slow
+def test_installed_wheel_runs_a_suite_from_an_empty_directory(installed, source, tmp_path):
     work = tmp_path / "empty"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
@@ -247,7 +311,11 @@ def test_installed_wheel_runs_a_suite_from_an_empty_directory(installed, tmp_pat
     assert all(name in listing for name in shipped_suites()), listing
     suite = ("run", "low_density", "--seeds", "1")
     run(cli, *suite, "--planner", "orca", "--episodes", "2", "--out", "r")
-    assert len((work / "r" / "results.jsonl").read_text().splitlines()) == 2
+    records = [json.loads(line) for line in (work / "r" / "results.jsonl").read_text().splitlines()]
+    assert len(records) == 2
+    # results made with the wheel say which code made them: the commit it was built from
+    assert {r["code"]["commit"] for r in records} == {source[1]}
+    assert run(cli, "--version") == f"crowdbench {crowdbench.__version__} (commit {source[1]})\n"
     run(cli, "leaderboard", "r", "--out", "l")
     assert "| orca |" in (work / "l" / "leaderboard.md").read_text()
     # a shipped checkpoint, loaded from the installed planners package

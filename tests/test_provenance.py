@@ -1,10 +1,10 @@
-"""code_version: the commit of crowdbench's own checkout, "+dirty" only for what makes results."""
+"""code_version: the commit of the checkout ("+dirty" only for what makes results) or build."""
 
 from __future__ import annotations
 
 import subprocess
 
-from crowdbench.provenance import code_version
+from crowdbench.provenance import BUILD_COMMIT_FILE, built_commit, checkout_commit, code_version
 
 
 def test_only_changes_to_what_makes_results_mark_the_code_dirty(tmp_path):
@@ -40,3 +40,32 @@ def test_a_git_repository_that_is_not_crowdbench_gives_no_commit(tmp_path):
     git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
     assert code_version(tmp_path)["commit"] == "unknown"
     assert code_version()["commit"] != "unknown"  # this checkout is crowdbench's
+
+
+def test_crowdbench_inside_another_repository_is_not_a_checkout(tmp_path):
+    """An sdist unpacked in someone's repository holds crowdbench's pyproject.toml, but the
+    commit git finds there is theirs: only the top of a work tree is a checkout."""
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    inner = tmp_path / "crowdbench-0.1.0"
+    inner.mkdir()
+    (inner / "pyproject.toml").write_text('[project]\nname = "crowdbench"\n')
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    assert checkout_commit(inner) is None
+    assert code_version(inner)["commit"] == "unknown"
+
+
+def test_an_installed_package_reports_the_commit_its_build_wrote(tmp_path):
+    """A wheel's ``site-packages/crowdbench/_build_commit.txt``, written by build_hooks.py."""
+    package = tmp_path / "crowdbench"
+    package.mkdir()
+    assert code_version(tmp_path)["commit"] == "unknown"
+    (package / BUILD_COMMIT_FILE).write_text("0123abc+dirty\n")
+    assert built_commit(package) == "0123abc+dirty"
+    assert code_version(tmp_path)["commit"] == "0123abc+dirty"
+    (package / BUILD_COMMIT_FILE).write_text("\n")
+    assert code_version(tmp_path)["commit"] == "unknown"

@@ -1,0 +1,67 @@
+"""The build commands that write the commit into the package, for a wheel's results to record.
+
+``pyproject.toml``'s ``[tool.setuptools.cmdclass]`` names them.
+
+``build_py`` writes ``crowdbench/_build_commit.txt`` into the build folder: the commit of
+crowdbench's checkout (``+dirty`` for uncommitted changes to what makes results), or, when it
+builds from an unpacked sdist, the file the sdist carries. ``sdist`` writes that file into the
+sdist's tree. A build from neither writes nothing, and such a wheel's results say
+``commit: unknown``. An editable install reads git itself and gets nothing written.
+
+The commit is read by ``crowdbench/provenance.py``'s own functions, loaded by their path: the
+build environment has neither crowdbench nor its dependencies to import.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+from setuptools.command.build_py import build_py
+from setuptools.command.sdist import sdist
+
+ROOT = Path(__file__).resolve().parent
+
+
+def _provenance() -> ModuleType:
+    """``crowdbench/provenance.py``, loaded by its path (stdlib only at load time)."""
+    spec = importlib.util.spec_from_file_location(
+        "_crowdbench_provenance", ROOT / "crowdbench" / "provenance.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _commit() -> str | None:
+    """The checkout's commit, else the one an sdist carries, else None."""
+    provenance = _provenance()
+    return provenance.checkout_commit(ROOT) or provenance.built_commit(ROOT / "crowdbench")
+
+
+def _write(folder: Path, commit: str) -> None:
+    target = folder / "crowdbench" / _provenance().BUILD_COMMIT_FILE
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(commit + "\n")
+
+
+class BuildPy(build_py):
+    """``build_py`` that writes the commit beside the package's modules."""
+
+    def run(self) -> None:  # noqa: D102
+        super().run()
+        commit = _commit()
+        if commit is not None and not self.editable_mode:
+            _write(Path(self.build_lib), commit)
+
+
+class SDist(sdist):
+    """``sdist`` that writes the checkout's commit into the sdist's tree."""
+
+    def make_release_tree(self, base_dir: str, files: list[str]) -> None:  # noqa: D102
+        super().make_release_tree(base_dir, files)
+        commit = _commit()
+        if commit is not None:
+            _write(Path(base_dir), commit)
