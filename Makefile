@@ -17,6 +17,8 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	# torch first and pinned: the CPU build that these machines carry
 	$(BIN)/pip install --quiet torch==2.13.0
 	$(BIN)/pip install --quiet -e '.[test,ray]'
+	# numba's on-disk kernels name their module: a rename of a package must not load stale ones
+	find crowdbench planners -name '*.nb[ic]' -delete
 	# the RVO2 oracle declares a heavy dependency it never imports: no deps
 	$(BIN)/pip install --quiet --no-deps pyrvo==0.4.3
 	touch $(STAMP)

@@ -5,7 +5,7 @@ through the reference implementation in one process, prints the cost per agent-s
 and their ratio, and says whether the trajectories are identical. Timings are the best of
 ``REPEATS`` runs of the whole episode.
 
-* ``bench_orca``: :class:`planners.orca.ORCA` against RVO2 (``pyrvo``).
+* ``bench_orca``: :class:`crowdbench_planners.orca.ORCA` against RVO2 (``pyrvo``).
 * ``bench_sfm``: the social force model (to be added).
 """
 
@@ -153,13 +153,13 @@ def run_rvo2(worlds: list[World], steps: int, params: object) -> tuple[float, li
 
 def bench_orca() -> bool:
     """Print ORCA's and RVO2's cost per agent-step; return whether all outputs were identical."""
-    from planners.orca import ORCA
+    from crowdbench_planners.orca import ORCA
 
     planner = ORCA()
     cases = [(f"{BATCH_WORLDS} x {BATCH_AGENTS} batched", BATCH_WORLDS, BATCH_AGENTS)]
     cases += [(f"single {n}", 1, n) for n in SINGLE_SIZES]
     run_planner(planner, [circle_world(3, 0)], 2)  # load the compiled kernels
-    print("ORCA (planners.orca) vs RVO2 (pyrvo), us per agent-step, best of", REPEATS)
+    print("ORCA (crowdbench_planners.orca) vs RVO2 (pyrvo), us per agent-step, best of", REPEATS)
     header = (
         f"{'scene':<18}{'agents':>7}{'observe':>9}{'act':>8}{'ours':>8}{'pyrvo':>8}"
         f"{'ratio':>8}{'act ratio':>11}  identical"

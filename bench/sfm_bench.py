@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from crowdbench.observation import observe
-from planners.social_force import SocialForce
+from crowdbench_planners.social_force import SocialForce
 
 DT = 0.25  # s: the control step (docs/definitions.md §1), also pysocialforce's step_width
 STEPS = 40  # control steps per timed run (10 s of simulated time)

@@ -3,8 +3,8 @@
 The suites are kept in the repository's top-level ``scenarios/`` and installed as the package
 ``crowdbench.suites`` (pyproject.toml's ``package-dir``), so that a wheel installed anywhere and
 an editable checkout answer the same lookup, from any working directory. The planners' own
-files (checkpoints, model configs) belong to the ``planners`` package, which finds them itself:
-``crowdbench`` never imports ``planners``.
+files (checkpoints, model configs) belong to the ``crowdbench_planners`` package (the
+repository's ``planners/``), which finds them itself: ``crowdbench`` never imports it.
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
 """The ``orca`` and ``orca_full`` planners: ORCA, a float32 port of the RVO2 library.
 
+Installed as ``crowdbench_planners.orca`` (the package name of the ``planners/`` folder).
+
 Optimal reciprocal collision avoidance (van den Berg, Guy, Lin & Manocha, "Reciprocal n-body
 collision avoidance", ISRR 2011), as RVO2 2.0.3 computes it in ``Agent::computeNewVelocity``:
 one ORCA half-plane per obstacle edge, then one per neighbour, then the velocity closest to

@@ -1,5 +1,7 @@
 """The ``sfm`` planner: the social force model of Helbing & Molnar (1995).
 
+Installed as ``crowdbench_planners.social_force`` (the package name of the ``planners/`` folder).
+
 D. Helbing and P. Molnar, "Social force model for pedestrian dynamics", Phys. Rev. E 51,
 4282 (1995). Each agent ``a`` feels
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from crowdbench.registry import make_planner
-from planners.crowdsim_sf import CrowdSimSF
+from crowdbench_planners.crowdsim_sf import CrowdSimSF
 
 
 def obs(velocity, goal, neighbors=(), v_max=1.0):

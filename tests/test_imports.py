@@ -6,18 +6,28 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("crowdbench", "planners")
+PACKAGES = {"crowdbench": "crowdbench", "crowdbench_planners": "planners"}  # name: folder
 
 
 def _modules() -> dict[str, Path]:
     mods = {}
-    for pkg in PACKAGES:
-        for f in (ROOT / pkg).rglob("*.py"):
+    for pkg, folder in PACKAGES.items():
+        for f in (ROOT / folder).rglob("*.py"):
             if "build" in f.relative_to(ROOT).parts:
                 continue
-            name = ".".join(f.relative_to(ROOT).with_suffix("").parts)
+            name = ".".join((pkg, *f.relative_to(ROOT / folder).with_suffix("").parts))
             mods[name.removesuffix(".__init__")] = f
     return mods
+
+
+def _absolute(node: ast.ImportFrom, name: str, path: Path) -> str:
+    """The module ``from ... import`` names, relative imports resolved from module ``name``."""
+    if node.level == 0:
+        return node.module or ""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for _ in range(node.level - 1):
+        package = package.rpartition(".")[0]
+    return f"{package}.{node.module}" if node.module else package
 
 
 def import_graph() -> dict[str, set[str]]:
@@ -32,10 +42,11 @@ def import_graph() -> dict[str, set[str]]:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                subs = [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                module = _absolute(node, name, path)
+                subs = [f"{module}.{a.name}" for a in node.names]
                 subs = [s for s in subs if s in mods]
-                targets = subs if len(subs) == len(node.names) else [node.module, *subs]
+                targets = subs if len(subs) == len(node.names) else [module, *subs]
             else:
                 continue
             graph[name] |= {t for t in targets if t in mods and t != name}
@@ -97,13 +108,37 @@ def test_no_import_cycle_among_the_project_modules():
 
 
 def test_the_core_imports_no_plugin():
-    """``crowdbench`` works without ``planners``: a plugin the core cannot live without is none.
+    """``crowdbench`` works without its planners: a plugin the core cannot live without is none.
 
     The built-in planners are found through entry points (``crowdbench.planners``) and the
     trainable one's model through its ``learner`` attribute, both by name at run time.
     """
     graph = import_graph()
-    assert "planners.intention_gru.training" in graph  # the walk sees the plugins
+    assert "crowdbench_planners.intention_gru.training" in graph  # the walk sees the plugins
+    # and their relative imports
+    assert "crowdbench_planners.intention_gru.model" in graph["crowdbench_planners.intention_gru"]
     core = {m: deps for m, deps in graph.items() if m.split(".")[0] == "crowdbench"}
-    uses = {m: sorted(d for d in deps if d.split(".")[0] == "planners") for m, deps in core.items()}
+    uses = {
+        m: sorted(d for d in deps if d.split(".")[0] == "crowdbench_planners")
+        for m, deps in core.items()
+    }
     assert {m: d for m, d in uses.items() if d} == {}
+
+
+def test_nothing_imports_the_planners_folder_by_its_folder_name():
+    """``planners/`` installs as ``crowdbench_planners``; ``import planners`` would load its
+    files a second time, as other modules, in a checkout, and fail from a wheel."""
+    offenders = []
+    for folder in ("crowdbench", "planners", "tests", "bench", "training"):
+        for f in (ROOT / folder).rglob("*.py"):
+            if "build" in f.relative_to(ROOT).parts:
+                continue
+            for node in ast.walk(ast.parse(f.read_text())):
+                if isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                    names = [node.module or ""]
+                else:
+                    continue
+                offenders += [f"{f}: {n}" for n in names if n.split(".")[0] == "planners"]
+    assert offenders == []

@@ -14,8 +14,8 @@ from tensordict import TensorDict
 
 from crowdbench.config import ConfigError
 from crowdbench.registry import make_planner
-from planners.intention_gru import IntentionGRU, IntentionGRUTraj
-from planners.intention_gru.model import (
+from crowdbench_planners.intention_gru import IntentionGRU, IntentionGRUTraj
+from crowdbench_planners.intention_gru.model import (
     INPUT_KEYS,
     ROBOT_FEATURES,
     IntentionGRUPolicy,
@@ -106,7 +106,7 @@ def test_output_does_not_depend_on_slot_count():
 
 def test_update_path_matches_rollout_path():
     """rsl-rl's padded trajectories give the features the step-by-step rollout gave."""
-    from planners.intention_gru.training import IntentionGRUModel
+    from crowdbench_planners.intention_gru.training import IntentionGRUModel
 
     torch.manual_seed(1)
     t_len, n, k = 6, 3, 4
@@ -239,7 +239,7 @@ def test_bad_checkpoint_files_are_one_clear_error(tmp_path):
     import torch
 
     from crowdbench.config import ConfigError
-    from planners.intention_gru.model import load_policy
+    from crowdbench_planners.intention_gru.model import load_policy
 
     garbage = tmp_path / "garbage.pt"
     garbage.write_bytes(b"not a checkpoint")
@@ -320,7 +320,7 @@ def test_shipped_checkpoint_meets_its_budget_and_reaches_goals(path, tmp_path):
 
 
 def test_provenance_is_the_declared_hook():
-    from planners.linear import Linear
+    from crowdbench_planners.linear import Linear
 
     assert Linear().provenance() == (None, None)  # the base class: nothing learned
     policy = make_planner("intention_gru", density="low")

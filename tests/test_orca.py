@@ -8,7 +8,7 @@ import pytest
 from crowdbench.config import ConfigError
 from crowdbench.observation import observe
 from crowdbench.planner import preferred_velocity
-from planners.orca import CROWDSIM_INFLATION, ORCA, RVO2_PLAIN, ORCAFull
+from crowdbench_planners.orca import CROWDSIM_INFLATION, ORCA, RVO2_PLAIN, ORCAFull
 
 DT = 0.25
 F32 = np.float32

@@ -32,7 +32,7 @@ MAX_TRACKED_KB = 2000  # no tracked file over 2 MB: the large-file guard of pre-
 # where the package directories come from: the checkout's folder for each installed package
 PACKAGE_ROOTS = {
     "crowdbench": "crowdbench",
-    "planners": "planners",
+    "crowdbench_planners": "planners",
     "crowdbench.suites": "scenarios",
 }
 
@@ -145,10 +145,10 @@ def test_no_script_edits_sys_path():
 
 
 def test_no_repository_file_shadows_an_import_name():
-    # a script's folder is sys.path[0]: a bench/planners.py would hide the planners package
+    # a script's folder is sys.path[0]: a bench/crowdbench_planners.py would hide the package
     for folder in ("bench", "training"):
         for f in (ROOT / folder).glob("*.py"):
-            assert f.stem not in {"crowdbench", "planners", "tests"}, f
+            assert f.stem not in {"crowdbench", "crowdbench_planners", "tests"}, f
 
 
 @pytest.mark.parametrize("target", ["test", "test-fast", "lint", "demo"])
@@ -249,8 +249,12 @@ def test_wheel_holds_the_package_files(wheel):
     }
     assert expected <= names, f"missing from the wheel: {sorted(expected - names)}"
     assert "crowdbench/suites/low_density.yaml" in names
-    assert any(n.startswith("planners/checkpoints/") and n.endswith(".pt") for n in names)
-    assert not any(n.startswith(("tests/", "bench/", "training/", "runs/")) for n in names)
+    assert any(
+        n.startswith("crowdbench_planners/checkpoints/") and n.endswith(".pt") for n in names
+    )
+    assert not any(
+        n.startswith(("planners/", "tests/", "bench/", "training/", "runs/")) for n in names
+    )
 
 
 @pytest.mark.slow
@@ -303,8 +307,8 @@ def test_installed_wheel_runs_a_suite_from_an_empty_directory(installed, source,
     where = run(
         str(_venv_python(installed)),
         "-c",
-        "import crowdbench, planners, crowdbench.resources as r; "
-        "print(crowdbench.__file__); print(planners.__file__); print(r.suites_dir())",
+        "import crowdbench, crowdbench_planners, crowdbench.resources as r; "
+        "print(crowdbench.__file__); print(crowdbench_planners.__file__); print(r.suites_dir())",
     ).split()
     assert all(Path(p).is_relative_to(installed) for p in where), where
     listing = run(cli, "scenarios")
@@ -318,6 +322,40 @@ def test_installed_wheel_runs_a_suite_from_an_empty_directory(installed, source,
     assert run(cli, "--version") == f"crowdbench {crowdbench.__version__} (commit {source[1]})\n"
     run(cli, "leaderboard", "r", "--out", "l")
     assert "| orca |" in (work / "l" / "leaderboard.md").read_text()
-    # a shipped checkpoint, loaded from the installed planners package
+    # a shipped checkpoint, loaded from the installed crowdbench_planners package
     run(cli, *suite, "--planner", "intention_gru:density=low", "--episodes", "1", "--out", "g")
     assert len((work / "g" / "results.jsonl").read_text().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_a_users_own_planners_package_and_the_built_in_planners_live_side_by_side(
+    installed, tmp_path
+):
+    """A researcher's project with a ``planners/`` folder of its own, run from that project:
+    its planner is found by ``planners.mine``, and the built-in ORCA the suite's humans use
+    still loads (when the wheel installed a top-level ``planners``, one hid the other)."""
+    (tmp_path / "planners").mkdir()
+    (tmp_path / "planners" / "__init__.py").write_text("")
+    (tmp_path / "planners" / "mine.py").write_text(
+        "from crowdbench import Planner\nfrom crowdbench.planner import preferred_velocity\n\n"
+        "class Mine(Planner):\n"
+        "    def act(self, obs):\n"
+        "        return preferred_velocity(obs)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    args = ["run", "low_density", "--seeds", "1", "--episodes", "1", "--workers", "1"]
+    args += ["--no-progress", "--planner", "planners.mine:Mine", "--planner", "orca"]
+    out = subprocess.run(
+        [str(_venv_python(installed)), "-m", "crowdbench", *args, "--out", "r"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    records = [
+        json.loads(line) for line in (tmp_path / "r" / "results.jsonl").read_text().splitlines()
+    ]
+    assert sorted(r["planner"] for r in records) == ["orca", "planners.mine:Mine"]
+    assert all(r["outcome"] != "planner_error" for r in records), records

@@ -21,11 +21,11 @@ def test_builtins_are_registered_through_entry_points():
     names = available()
     for name in ("linear", "orca", "orca_full", "sfm"):
         assert name in names
-    assert names["linear"] == "planners.linear:Linear"
+    assert names["linear"] == "crowdbench_planners.linear:Linear"
 
 
 def test_module_colon_class_strings_resolve():
-    assert resolve("planners.linear:Linear") is resolve("linear")
+    assert resolve("crowdbench_planners.linear:Linear") is resolve("linear")
 
 
 def test_unknown_planner_lists_the_available_ones():

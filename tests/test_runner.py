@@ -147,7 +147,7 @@ def test_parse_planner_strings():
     c = parse_planner("orca:time_horizon=2.0,max_neighbors=5")
     assert c.name == "orca" and c.params == {"time_horizon": 2.0, "max_neighbors": 5}
     assert c.label == "orca(max_neighbors=5,time_horizon=2.0)"
-    assert parse_planner("planners.orca:ORCA").name == "planners.orca:ORCA"
+    assert parse_planner("crowdbench_planners.orca:ORCA").name == "crowdbench_planners.orca:ORCA"
     assert parse_planner("orca:time_horizon").name == "orca:time_horizon"  # a class path
     with pytest.raises(ValueError, match="expected key=value"):
         parse_planner("orca:=3")

@@ -10,7 +10,7 @@ import pytest
 from crowdbench.config import ConfigError
 from crowdbench.observation import observe
 from crowdbench.registry import resolve
-from planners.social_force import SocialForce
+from crowdbench_planners.social_force import SocialForce
 
 R = 0.3  # m: every disc of docs/definitions.md §1
 DT = 0.25  # s: the control step of docs/definitions.md §1
@@ -291,7 +291,9 @@ def test_batched_equals_row_by_row():
 
 
 def test_sensing_parameters_and_registry():
-    planner = resolve("planners.social_force:SocialForce")(sensing_range=4.0, max_neighbors=6)
+    planner = resolve("crowdbench_planners.social_force:SocialForce")(
+        sensing_range=4.0, max_neighbors=6
+    )
     sensing = planner.sensing()
     assert (sensing.range, sensing.max_neighbors, sensing.max_obstacles) == (4.0, 6, 8)
     assert {row["name"] for row in SocialForce.describe_params()} >= {"tau", "agent_v0", "fov_c"}

@@ -218,7 +218,7 @@ def test_invalid_checkpoints_are_one_line_errors(tmp_path):
 def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path):
     from crowdbench.runner import read_results, run_suite
     from crowdbench.training.train import CHECKPOINT, train
-    from planners.intention_gru import IntentionGRU
+    from crowdbench_planners.intention_gru import IntentionGRU
 
     config = _tiny_config(tmp_path)
     out = tmp_path / "run"
@@ -291,7 +291,7 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     assert not np.array_equal(env.sim.positions[0], start)
     # ... and in the suite runner, which records its training scenario
     spec = resolve_scenario("low_density").replace(world={"time_limit": 5.0})
-    name = f"planners.intention_gru:IntentionGRU:checkpoint={path}"
+    name = f"crowdbench_planners.intention_gru:IntentionGRU:checkpoint={path}"
     results = run_suite(
         spec, [name], tmp_path / "eval", seeds=1, episodes=2, workers=1, progress=False
     )
@@ -565,7 +565,7 @@ def test_a_planner_without_a_learner_cannot_be_trained():
 
 
 def test_without_a_learner_the_vecenv_emits_every_observation_array():
-    from planners.intention_gru.model import policy_inputs
+    from crowdbench_planners.intention_gru.model import policy_inputs
 
     raw = CrowdVecEnv("high_density", num_envs=2, seed=3)
     adapted = CrowdVecEnv("high_density", num_envs=2, seed=3, inputs=policy_inputs)
@@ -678,7 +678,7 @@ def test_learning_rate_steps_are_checked(tmp_path):
 def test_a_run_can_start_from_a_shipped_policy(tmp_path):
     """init_from a policy checkpoint (NAME.pt): the actor is the policy's, the critic fresh."""
     from crowdbench.training.train import load_config, make_runner, train
-    from planners.intention_gru.model import load_policy
+    from crowdbench_planners.intention_gru.model import load_policy
 
     exported = train(_tiny_config(tmp_path), tmp_path / "first")  # first/tiny_low.pt
     policy, _ = load_policy(exported)
@@ -701,7 +701,11 @@ def test_a_run_can_start_from_a_shipped_policy(tmp_path):
     info = json.loads(path.with_suffix(".json").read_text())
     assert info["init_steps"] == 64 and info["init_critic"] == "fresh"
     # a policy of another size does not fit, and says so in one line
-    from planners.intention_gru.model import IntentionGRUPolicy, load_model_config, save_policy
+    from crowdbench_planners.intention_gru.model import (
+        IntentionGRUPolicy,
+        load_model_config,
+        save_policy,
+    )
 
     wide = save_policy(IntentionGRUPolicy(load_model_config("cpu")), tmp_path / "wide.pt", {})
     with pytest.raises(ConfigError, match="init_from: .*wide.pt: does not fit this run's model"):
@@ -715,7 +719,7 @@ def test_a_run_can_start_from_a_shipped_policy(tmp_path):
 def test_warm_start_std_replaces_the_sources_std_and_is_learned_from_there(tmp_path, capsys):
     """warm_start_std: the policy, trunk and head as the source's, the std the config's."""
     from crowdbench.training.train import CHECKPOINT, load_config, load_state, train
-    from planners.intention_gru.model import load_policy
+    from crowdbench_planners.intention_gru.model import load_policy
 
     exported = train(_tiny_config(tmp_path), tmp_path / "first")
     source, _ = load_policy(exported)

@@ -15,5 +15,6 @@
 * :mod:`crowdbench.training.export`: ONNX export through the checkpoint's planner's learner.
 
 The IntentionGRU network and its training adapter live beside its planner, in
-:mod:`planners.intention_gru.model` and :mod:`planners.intention_gru.training`.
+:mod:`crowdbench_planners.intention_gru.model` and
+:mod:`crowdbench_planners.intention_gru.training`.
 """

@@ -1,9 +1,9 @@
 """The ``intention_gru`` and ``intention_gru_traj`` planners: trained IntentionGRU policies.
 
-Both are :class:`IntentionGRU` (the network of :mod:`planners.intention_gru.model`) loaded with
-different checkpoints: IntentionGRU was trained with docs/definitions.md §5's base reward,
-IntentionGRU_Traj with the curvature term added (``w_smooth`` 0.2). Each comes trained on the
-low- and on the high-density suite; ``density`` picks which (default: high). The shipped
+Both are :class:`IntentionGRU` (the network of :mod:`crowdbench_planners.intention_gru.model`)
+loaded with different checkpoints: IntentionGRU was trained with docs/definitions.md §5's base
+reward, IntentionGRU_Traj with the curvature term added (``w_smooth`` 0.2). Each comes trained on
+the low- and on the high-density suite; ``density`` picks which (default: high). The shipped
 checkpoints are ``planners/checkpoints/<name>_<density>.pt``, state dicts loaded with
 ``torch.load(weights_only=True)`` (never unpickled code), each with a JSON beside it saying how
 it was trained.
@@ -26,7 +26,8 @@ import torch
 
 from crowdbench.config import param
 from crowdbench.planner import Observation, Planner, Sensing
-from planners.intention_gru.model import INPUT_KEYS, load_policy, policy_inputs
+
+from .model import INPUT_KEYS, load_policy, policy_inputs
 
 CHECKPOINT_DIR = Path(__file__).resolve().parent.parent / "checkpoints"
 
@@ -56,7 +57,7 @@ class IntentionGRU(Planner):
 
     Params = IntentionGRUParams
     checkpoint_stem: ClassVar[str] = "intention_gru"
-    learner: ClassVar[str | None] = "planners.intention_gru.training:LEARNER"
+    learner: ClassVar[str | None] = "crowdbench_planners.intention_gru.training:LEARNER"
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)

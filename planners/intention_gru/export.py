@@ -25,7 +25,7 @@ from pathlib import Path
 
 import torch
 
-from planners.intention_gru.model import INPUT_KEYS, ROBOT_FEATURES, load_policy
+from .model import INPUT_KEYS, ROBOT_FEATURES, load_policy
 
 OPSET = 18
 OUTPUT_NAMES = ["action", "h_out"]

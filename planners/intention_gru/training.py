@@ -2,7 +2,7 @@
 
 * :class:`IntentionGRUModel` is an rsl-rl model (``class_name`` in the ``actor`` / ``critic``
   config, called as ``cls(obs, obs_groups, obs_set, output_dim, **cfg)``) around
-  :class:`planners.intention_gru.model.IntentionGRUNet`. In a rollout it sees one step
+  :class:`crowdbench_planners.intention_gru.model.IntentionGRUNet`. In a rollout it sees one step
   ``(B, ...)`` and keeps the GRU state; in the update it sees rsl-rl's padded trajectories
   ``[T, N, ...]`` with their masks and start states, encodes only the valid steps and runs the
   GRU over the padded sequences.
@@ -11,8 +11,9 @@
   see each parameter once, and rsl-rl's consecutive ``actor(obs)``, ``critic(obs)`` calls on the
   same batch run the trunk once (a one-shot memo keyed by the batch object).
 * :data:`LEARNER` is what the training core (:mod:`crowdbench.training.learner`) asks of a
-  trainable planner: the observation groups (:data:`planners.intention_gru.model.INPUT_KEYS`,
-  made by :func:`planners.intention_gru.model.policy_inputs`, the function the planner acts
+  trainable planner: the observation groups
+  (:data:`crowdbench_planners.intention_gru.model.INPUT_KEYS`, made by
+  :func:`crowdbench_planners.intention_gru.model.policy_inputs`, the function the planner acts
   with), the actor and critic configs, the checkpoint writer and the ONNX export.
 """
 
@@ -26,8 +27,9 @@ from tensordict import TensorDict
 from torch import nn
 
 from crowdbench.training.learner import Learner
-from planners.intention_gru.export import export_onnx
-from planners.intention_gru.model import (
+
+from .export import export_onnx
+from .model import (
     ACTION_GAIN,
     INPUT_KEYS,
     VALUE_GAIN,
@@ -40,7 +42,7 @@ from planners.intention_gru.model import (
     save_policy,
 )
 
-MODEL_CLASS = "planners.intention_gru.training:IntentionGRUModel"
+MODEL_CLASS = "crowdbench_planners.intention_gru.training:IntentionGRUModel"
 
 
 class IntentionGRUModel(nn.Module):
@@ -64,10 +66,10 @@ class IntentionGRUModel(nn.Module):
         Args:
             obs: an observation batch (to check the groups).
             obs_groups, obs_set: rsl-rl's observation sets; ``obs_set`` must list
-                :data:`planners.intention_gru.model.INPUT_KEYS`.
+                :data:`crowdbench_planners.intention_gru.model.INPUT_KEYS`.
             output_dim: 2 for the actor (desired velocity, m/s), 1 for the critic.
             model: a model size name, a YAML path or a mapping of
-                :class:`planners.intention_gru.model.ModelConfig` fields.
+                :class:`crowdbench_planners.intention_gru.model.ModelConfig` fields.
             distribution_cfg: rsl-rl distribution config (the actor's Gaussian).
             trunk: share this trunk (the actor's) instead of building one.
             buckets: parts of an update batch encoded with their own slot counts
@@ -194,12 +196,12 @@ class IntentionGRUModel(nn.Module):
         return self.distribution.kl_divergence(old_params, new_params)
 
     def as_jit(self) -> nn.Module:
-        """Not supported: export with :func:`planners.intention_gru.export.export_onnx`."""
-        raise NotImplementedError("use planners.intention_gru.export.export_onnx")
+        """Not supported: export with :func:`.export.export_onnx`."""
+        raise NotImplementedError("use crowdbench_planners.intention_gru.export.export_onnx")
 
     def as_onnx(self, verbose: bool = False) -> nn.Module:
-        """Not supported: export with :func:`planners.intention_gru.export.export_onnx`."""
-        raise NotImplementedError("use planners.intention_gru.export.export_onnx")
+        """Not supported: export with :func:`.export.export_onnx`."""
+        raise NotImplementedError("use crowdbench_planners.intention_gru.export.export_onnx")
 
     def to_policy(self) -> IntentionGRUPolicy:
         """A copy of the actor as the shippable inference policy (CPU)."""
