@@ -5,7 +5,8 @@ A row is a (planner, training scenario) pair. Its metrics (docs/definitions.md Â
 deviation; rows are ranked by mean composite ``F`` (the rank the CSV and the HTML page show),
 except that a row with planner errors ranks below every row without (its ``F`` scores
 episodes the planner did not finish: a planner that fails every episode collides with
-nobody), and the best value of every column is marked. The layout follows the published table: rows
+nobody), and the best value of every column is marked (:data:`MIN_SHARE` says among which
+rows, for a metric measured on a part of the episodes). The layout follows the published table: rows
 grouped by training scenario (none for the model-based planners, then low density, then high
 density), ranked by ``F`` within a group; method, what it was trained on (suite, model config,
 steps), composite, the five scores, then the metrics with units.
@@ -20,7 +21,7 @@ import io
 import json
 import math
 from collections import defaultdict
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,15 +36,27 @@ RECORD_KEYS = ("positions", "distances", "outcome", "time", "optimal_time")
 TRAINING_ORDER = (None, "low_density", "high_density")
 
 
+# a metric measured on a part of a row's episodes (M_at on its successes, M_md on its episodes
+# without collision) is marked best only among the rows where that part is at least this share
+# of their episodes: elsewhere it describes the few episodes that went well, not the row (the
+# straight line's time over its 10 % of successes was the best "Time" at high density)
+MIN_SHARE = 0.5
+
+
 @dataclasses.dataclass(frozen=True)
 class Column:
-    """A leaderboard column: the key it shows, its header, scale, digits and direction."""
+    """A leaderboard column: the key it shows, its header, scale, digits and direction.
+
+    ``measured_on`` names, for a metric averaged over a part of the episodes, the share of
+    episodes it is measured on (a key of :data:`SHARES`); None for a metric of all episodes.
+    """
 
     key: str
     header: str
     scale: float = 1.0
     digits: int = 3
     higher_is_better: bool | None = True
+    measured_on: str | None = None
 
 
 COLUMNS = (
@@ -57,11 +70,20 @@ COLUMNS = (
     Column("M_cr", "Collision %", 100, 1, False),
     Column("M_tr", "Timeout %", 100, 1, False),
     Column("M_dr", "Discomfort %", 100, 2, False),
-    Column("M_md", "Min dist (m)", 1, 3, True),
+    Column("M_md", "Min dist (m)", 1, 3, True, measured_on="no collision"),
     Column("M_cdr", "Curv. discont. %", 100, 2, False),
-    Column("M_at", "Time (s)", 1, 2, False),
+    Column("M_at", "Time (s)", 1, 2, False, measured_on="success"),
     Column("M_per", "Planner error %", 100, 1, False),
 )
+BEST_AMONG = (
+    "Time and Min dist among the rows that succeed, or end without collision, in at least"
+    f" {MIN_SHARE:.0%} of their episodes"
+)
+# the share of a row's episodes that a part-measured column's metric is averaged over
+SHARES: dict[str, Callable[[Row], float]] = {
+    "success": lambda row: row.mean("M_sr"),
+    "no collision": lambda row: 1.0 - row.mean("M_cr"),
+}
 
 
 @dataclasses.dataclass
@@ -263,10 +285,27 @@ def _scored(record: Mapping[str, Any], source: str) -> EpisodeRecord:
 
 
 def _best(board: Board, col: Column) -> float | None:
-    values = [r.mean(col.key) for r in board.rows if not math.isnan(r.mean(col.key))]
+    """The best mean of ``col`` on ``board``, among the rows it describes (:data:`MIN_SHARE`)."""
+    share = SHARES[col.measured_on] if col.measured_on else None
+    values = [
+        r.mean(col.key)
+        for r in board.rows
+        if not math.isnan(r.mean(col.key)) and (share is None or share(r) >= MIN_SHARE)
+    ]
     if not values or col.higher_is_better is None or len(board.rows) < 2:
         return None
     return max(values) if col.higher_is_better else min(values)
+
+
+def is_best(board: Board, col: Column, row: Row) -> bool:
+    """Whether ``row`` holds the best value of ``col`` on ``board`` (marked in bold)."""
+    best = _best(board, col)
+    if best is None:
+        return False
+    share = SHARES[col.measured_on] if col.measured_on else None
+    if share is not None and not share(row) >= MIN_SHARE:
+        return False
+    return math.isclose(row.mean(col.key), best, rel_tol=1e-12)
 
 
 def _fmt(s: Summary | None, col: Column) -> str:
@@ -297,7 +336,7 @@ def to_markdown(boards: Sequence[Board]) -> str:
             f"Mean Â± standard deviation over seeds; seeds per row: {', '.join(map(str, seeds))}; "
             f"episodes per row: {', '.join(map(str, eps))}; tau_S = {b.tau_S}; scenario "
             f"`{b.scenario_hash}`; code {', '.join(short_commit(c) for c in b.code)}. "
-            "Best value of a column in **bold**.\n\n"
+            f"Best value of a column in **bold** ({BEST_AMONG}).\n\n"
         )
         out.write("| Method | Trained on | " + " | ".join(c.header for c in cols) + " |\n")
         out.write("|---|---|" + "---:|" * len(cols) + "\n")
@@ -305,8 +344,7 @@ def to_markdown(boards: Sequence[Board]) -> str:
             cells = []
             for c in cols:
                 text = _fmt(r.stats.get(c.key), c)
-                best = _best(b, c)
-                if best is not None and math.isclose(r.mean(c.key), best, rel_tol=1e-12):
+                if is_best(b, c, r):
                     text = f"**{text}**"
                 cells.append(text)
             out.write(f"| {_md(r.name)} | {_md(r.trained_on)} | " + " | ".join(cells) + " |\n")
@@ -359,6 +397,7 @@ def to_html(boards: Sequence[Board], title: str = "crowdbench leaderboard", extr
         "<!doctype html><html><head><meta charset='utf-8'>",
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
         f"<h1>{html.escape(title)}</h1>",
+        f"<p>Best value of a column highlighted ({html.escape(BEST_AMONG)}).</p>",
     ]
     for i, b in enumerate(boards):
         cols = _columns(b)
@@ -375,12 +414,7 @@ def to_html(boards: Sequence[Board], title: str = "crowdbench leaderboard", extr
             for c in cols:
                 s = r.stats.get(c.key)
                 v = "" if s is None or math.isnan(s.mean) else f"{s.mean * c.scale:.8g}"
-                best = _best(b, c)
-                cls = (
-                    " class='best'"
-                    if best is not None and math.isclose(r.mean(c.key), best)
-                    else ""
-                )
+                cls = " class='best'" if is_best(b, c, r) else ""
                 parts.append(f"<td data-v='{v}'{cls}>{html.escape(_fmt(s, c))}</td>")
             parts.append("</tr>")
         parts.append("</tbody></table>")

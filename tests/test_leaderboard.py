@@ -252,3 +252,36 @@ def test_the_command_warns_of_uneven_rows(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "warning: low_density: its rows were not played on the same episodes" in err
     assert "linear: seed 0, 2 episodes each; orca: seed 0, 1 episode each" in err
+
+
+def test_time_and_min_dist_are_best_only_where_they_describe_the_row(tmp_path):
+    """A planner that collides in most episodes has the fastest time and the widest berth on
+    the few that went well; its 'best' would be of two episodes, not of the row."""
+    recs = []
+    for seed in (0, 1):
+        for k in range(10):
+            reckless = _rec("reckless", seed, k, "collision" if k < 8 else "success")
+            reckless["distances"] = [2.0] * 32
+            careful = _rec("careful", seed, k, "success")
+            careful.update(time=10.0, distances=[0.8] * 32)
+            recs += [reckless, careful]
+    (board,) = lb.build_boards(recs, _manifest(tmp_path))
+    reckless, careful = sorted(board.rows, key=lambda r: r.planner != "reckless")
+    assert reckless.mean("M_at") < careful.mean("M_at")  # as measured: 8 s against 10 s
+    assert reckless.mean("M_md") > careful.mean("M_md")  # and 2 m against 0.8 m
+    cols = {c.key: c for c in lb.COLUMNS}
+    for key in ("M_at", "M_md", "M_sr", "M_cr", "F"):
+        assert lb.is_best(board, cols[key], careful), key
+        assert not lb.is_best(board, cols[key], reckless), key
+    md = lb.to_markdown([board])
+    line = next(s for s in md.splitlines() if s.startswith("| reckless |"))
+    assert "| 2.000 ± 0.000 |" in line and "| 8.00 ± 0.00 |" in line  # not bold
+    assert "**10.00 ± 0.00**" in md and "**0.800 ± 0.000**" in md
+    assert "at least 50% of their episodes" in md
+    assert "at least 50% of their episodes" in lb.to_html([board])
+    # where no row succeeds in half its episodes, no time is marked best
+    alone = [r for r in recs if r["planner"] == "reckless"]
+    alone += [{**r, "planner": "other"} for r in alone]
+    (both_reckless,) = lb.build_boards(alone, _manifest(tmp_path))
+    assert not any(lb.is_best(both_reckless, cols["M_at"], r) for r in both_reckless.rows)
+    assert all(lb.is_best(both_reckless, cols["M_cr"], r) for r in both_reckless.rows)
