@@ -215,7 +215,7 @@ def test_invalid_checkpoints_are_one_line_errors(tmp_path):
         train(_tiny_config(tmp_path), tmp_path / "export", export_from=garbage)
 
 
-def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path):
+def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path, capsys):
     from crowdbench.runner import read_results, run_suite
     from crowdbench.training.train import CHECKPOINT, train
     from crowdbench_planners.intention_gru import IntentionGRU
@@ -231,6 +231,12 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path)
     info = json.loads(path.with_suffix(".json").read_text())
     assert info["steps"] == 64 and info["machine"]["cpu_count"] >= 1
     assert info["training_scenario"] == "low_density"
+    # run again, the finished run neither trains nor exports: it says so and gives the export
+    written = path.stat().st_mtime_ns
+    assert train(config, out) == path
+    assert path.stat().st_mtime_ns == written
+    assert len((out / "progress.jsonl").read_text().splitlines()) == 2
+    assert "finished at 64 steps (iteration 2), exported as tiny_low.pt" in capsys.readouterr().out
     # the training state loads without unpickling code; a longer budget resumes from it
     state = torch.load(out / CHECKPOINT, weights_only=True)
     assert state["iter"] == 2

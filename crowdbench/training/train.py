@@ -210,7 +210,8 @@ def train(
     ckpt = out / CHECKPOINT
     if resume and ckpt.exists() and (out / "config.yaml").is_file():
         saved = yaml.safe_load((out / "config.yaml").read_text()) or {}
-        trained = int(read_checkpoint(ckpt).get("env_steps", 0)) + init_steps(out)
+        state = read_checkpoint(ckpt)
+        trained = int(state.get("env_steps", 0)) + init_steps(out)
         differ = resume_mismatch(saved, cfg, trained)
         if differ:
             raise ConfigError(
@@ -222,6 +223,13 @@ def train(
             amend_schedule(out, saved, cfg, trained)
         elif saved != to_dict(cfg):  # --steps or threads changed: the file says them as now
             (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+        exported = finished_export(out, cfg, state)
+        if exported is not None:  # building the envs and the runner alone takes seconds
+            print(
+                f"{out}: finished at {int(state.get('env_steps', 0)):,} steps (iteration"
+                f" {state['iter']}), exported as {exported.name}: nothing to train"
+            )
+            return exported
     if not (resume and ckpt.exists()):
         (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
     runner, env = make_runner(cfg, out / "tb")
@@ -282,6 +290,26 @@ def train(
         )
         raise SystemExit(128 + stop_signal[0])
     return export_run(runner, env, cfg, out, log.final_rates())
+
+
+def finished_export(out: Path, cfg: TrainConfig, state: dict[str, Any]) -> Path | None:
+    """The run's own export, where ``state`` (its last checkpoint) ends ``cfg``'s run.
+
+    None where the run has iterations left, or where ``NAME.pt`` and its JSON are missing, of
+    another state (an ``--export-from`` snapshot, an earlier end) or of another config: then
+    training goes on, or the end is exported again.
+    """
+    iterations = max(1, math.ceil(cfg.total_steps / iteration_steps(cfg)))
+    path = out / f"{cfg.name}.pt"
+    if int(state["iter"]) < iterations or not path.is_file():
+        return None
+    try:
+        info = json.loads(path.with_suffix(".json").read_text())
+    except (OSError, ValueError):
+        return None
+    same = info.get("iterations") == int(state["iter"]) and "exported_from" not in info
+    config = json.loads(json.dumps(to_dict(cfg)))  # as the JSON holds it (string keys)
+    return path if same and info.get("config") == config else None
 
 
 def init_steps(out: Path) -> int:
