@@ -34,13 +34,13 @@ model:                     # planners/configs/intention_gru_cpu.yaml with init_s
 reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.25, discomfort_offset: -0.625,
          discomfort_slope: 2.5, progress: 2.0}
 seed: 0                    # torch: initial weights and action samples
-env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9 or 500
+env_seed: 1000             # training episodes (1000, k); boards: seeds 0-9; held out: 500-523
 num_envs: 16               # docs/definitions.md §6
 total_steps: 10000000      # the issue's least budget (published: 2e7)
 torch_threads: 1           # two runs share the two cores
 update_threads: 1
 checkpoint_minutes: 5
-snapshot_steps: 1000000    # states kept to choose the shipped one on held-out seed 500
+snapshot_steps: 1000000    # states kept to choose the shipped one on held-out seeds 502-523
 print_every: 50
 ppo:                       # docs/definitions.md §6, with the probes' learning rate
   learning_rate: 3.0e-4

@@ -36,13 +36,13 @@ reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.25, discomfort_off
 # budget (recorded as init_steps), so base and _Traj each total 1e7.
 init_from: runs/train/intention_gru_high/checkpoints/step_5000160.pt
 seed: 0                    # torch: initial weights and action samples
-env_seed: 1000             # training episodes (1000, k): never the evaluation seeds 0-9 or 500
+env_seed: 1000             # training episodes (1000, k); boards: seeds 0-9; held out: 500-523
 num_envs: 16               # docs/definitions.md §6
 total_steps: 5000000       # + the 5,000,160 of the warm start: the issue's least budget, 1e7
 torch_threads: 1           # two runs share the two cores
 update_threads: 1
 checkpoint_minutes: 5
-snapshot_steps: 1000000    # states kept to choose the shipped one on held-out seed 500
+snapshot_steps: 1000000    # states kept to choose the shipped one on held-out seeds 502-523
 print_every: 50
 ppo:                       # docs/definitions.md §6, with the probes' learning rate
   learning_rate: 3.0e-4
