@@ -104,3 +104,17 @@ def load_script(relative: str) -> types.ModuleType:
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
+
+
+def write_planner_package(folder: Path, package: str, module: str = "planner") -> str:
+    """A package of one planner, ``Straight`` (straight to the goal at ``v_pref``), written in
+    ``folder`` as a user's project would hold it; the ``pkg.mod:Straight`` that names it."""
+    (folder / package).mkdir()
+    (folder / package / "__init__.py").write_text("")
+    (folder / package / f"{module}.py").write_text(
+        "from crowdbench import Planner\nfrom crowdbench.planner import preferred_velocity\n\n"
+        "class Straight(Planner):\n"
+        "    def act(self, obs):\n"
+        "        return preferred_velocity(obs)\n"
+    )
+    return f"{package}.{module}:Straight"

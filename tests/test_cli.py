@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import write_planner_package
 
 from crowdbench.cli import main
 
@@ -176,15 +177,8 @@ def test_version_and_python_m_and_a_planner_module_not_found(tmp_path, capsys):
     assert done.value.code == 0
     code = code_version()
     assert capsys.readouterr().out == f"crowdbench {code['version']} (commit {code['commit']})\n"
-    (tmp_path / "my_pkg").mkdir()
-    (tmp_path / "my_pkg" / "__init__.py").write_text("")
-    (tmp_path / "my_pkg" / "planner.py").write_text(
-        "from crowdbench import Planner\nfrom crowdbench.planner import preferred_velocity\n\n"
-        "class Straight(Planner):\n"
-        "    def act(self, obs):\n"
-        "        return preferred_velocity(obs)\n"
-    )
-    args = ["run", "low_density", "--planner", "my_pkg.planner:Straight", "--seeds", "1"]
+    spec = write_planner_package(tmp_path, "my_pkg")
+    args = ["run", "low_density", "--planner", spec, "--seeds", "1"]
     args += ["--episodes", "1", "--workers", "1", "--no-progress", "--out", "r"]
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     found = subprocess.run(

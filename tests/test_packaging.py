@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import write_planner_package
 
 import crowdbench
 from crowdbench.resources import shipped_suites, suites_dir
@@ -334,17 +335,10 @@ def test_a_users_own_planners_package_and_the_built_in_planners_live_side_by_sid
     """A researcher's project with a ``planners/`` folder of its own, run from that project:
     its planner is found by ``planners.mine``, and the built-in ORCA the suite's humans use
     still loads (when the wheel installed a top-level ``planners``, one hid the other)."""
-    (tmp_path / "planners").mkdir()
-    (tmp_path / "planners" / "__init__.py").write_text("")
-    (tmp_path / "planners" / "mine.py").write_text(
-        "from crowdbench import Planner\nfrom crowdbench.planner import preferred_velocity\n\n"
-        "class Mine(Planner):\n"
-        "    def act(self, obs):\n"
-        "        return preferred_velocity(obs)\n"
-    )
+    mine = write_planner_package(tmp_path, "planners", "mine")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     args = ["run", "low_density", "--seeds", "1", "--episodes", "1", "--workers", "1"]
-    args += ["--no-progress", "--planner", "planners.mine:Mine", "--planner", "orca"]
+    args += ["--no-progress", "--planner", mine, "--planner", "orca"]
     out = subprocess.run(
         [str(_venv_python(installed)), "-m", "crowdbench", *args, "--out", "r"],
         cwd=tmp_path,
@@ -357,5 +351,5 @@ def test_a_users_own_planners_package_and_the_built_in_planners_live_side_by_sid
     records = [
         json.loads(line) for line in (tmp_path / "r" / "results.jsonl").read_text().splitlines()
     ]
-    assert sorted(r["planner"] for r in records) == ["orca", "planners.mine:Mine"]
+    assert sorted(r["planner"] for r in records) == ["orca", "planners.mine:Straight"]
     assert all(r["outcome"] != "planner_error" for r in records), records
