@@ -24,8 +24,10 @@ projection over a mini-batch's neighbour slots. The update is mostly such produc
 2,000 env-steps/s target was set on a machine whose network-only ceiling was about 2,400;
 on a 2.0 GHz AMD EPYC of 28 GFLOP/s the same code gives about 1,100 (ceiling 1,300), and on
 one of 69-78 GFLOP/s 1,905 and 2,120 (ceiling 2,373 and 2,663, ratio 0.78 and 0.83: medians of
-``--repeats 7 --iterations 4``, twice within an hour on one machine, 2026-12-24), and on one
-of 66.8 GFLOP/s 1,819 (ceiling 2,217, ratio 0.79; the same command, later that day). Where the
+``--repeats 7 --iterations 4``, twice within an hour on one machine, 2026-12-24), on one
+of 66.8 GFLOP/s 1,819 (ceiling 2,217, ratio 0.79; the same command, later that day), and on one
+of 45.2 GFLOP/s 1,308 (ceiling 1,585, ratio 0.80; medians of ``--models cpu --repeats 5
+--iterations 4``, 2026-12-25). Where the
 ceiling is below about 2,200, then, 2,000 needs a ratio above 0.9: the network, not the env
 (18 % of the wall time), holds the figure.
 
