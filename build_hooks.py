@@ -5,7 +5,8 @@
 ``build_py`` writes ``crowdbench/_build_commit.txt`` into the build folder: the commit of
 crowdbench's checkout (``+dirty`` for uncommitted changes to what makes results), or, when it
 builds from an unpacked sdist, the file the sdist carries. ``sdist`` writes that file into the
-sdist's tree. A build from neither writes nothing, and such a wheel's results say
+sdist's tree. It empties the build folder first, so that no file of an earlier build ships.
+A build from neither writes nothing, and such a wheel's results say
 ``commit: unknown``. An editable install reads git itself and gets nothing written.
 
 The commit is read by ``crowdbench/provenance.py``'s own functions, loaded by their path: the
@@ -15,6 +16,7 @@ build environment has neither crowdbench nor its dependencies to import.
 from __future__ import annotations
 
 import importlib.util
+import shutil
 from pathlib import Path
 from types import ModuleType
 
@@ -48,9 +50,16 @@ def _write(folder: Path, commit: str) -> None:
 
 
 class BuildPy(build_py):
-    """``build_py`` that writes the commit beside the package's modules."""
+    """``build_py`` that starts from an empty build folder and writes the commit into it.
+
+    setuptools keeps ``build/lib`` between builds and the wheel takes all of it: a module
+    deleted or a package renamed since the last build (``planners``, now
+    ``crowdbench_planners``) would ship again, out of date.
+    """
 
     def run(self) -> None:  # noqa: D102
+        if not self.editable_mode:
+            shutil.rmtree(self.build_lib, ignore_errors=True)
         super().run()
         commit = _commit()
         if commit is not None and not self.editable_mode:

@@ -215,9 +215,15 @@ def source(tmp_path_factory) -> tuple[Path, str]:
     return src, _commit_all(src)
 
 
+STALE = "build/lib/planners/stale.py"  # an earlier build's file (before the rename): not shipped
+
+
 @pytest.fixture(scope="module")
 def wheel(source, tmp_path_factory) -> Path:
-    """A wheel built from that copy."""
+    """A wheel built from that copy, beside the build folder an earlier build left."""
+    stale = source[0] / STALE
+    stale.parent.mkdir(parents=True)
+    stale.write_text("x = 1\n")
     return _build_wheel(source[0], tmp_path_factory.mktemp("dist"))
 
 
@@ -255,7 +261,7 @@ def test_wheel_holds_the_package_files(wheel):
     )
     assert not any(
         n.startswith(("planners/", "tests/", "bench/", "training/", "runs/")) for n in names
-    )
+    ), "an earlier build's files (build/lib) or files that are not package content"
 
 
 @pytest.mark.slow
