@@ -76,8 +76,9 @@ COLUMNS = (
     Column("M_per", "Planner error %", 100, 1, False),
 )
 BEST_AMONG = (
-    "Time and Min dist among the rows that succeed, or end without collision, in at least"
-    f" {MIN_SHARE:.0%} of their episodes"
+    f"on a board of two rows or more; Time among the rows that succeed in at least {MIN_SHARE:.0%}"
+    f" of their episodes, Min dist among those that end without collision in at least"
+    f" {MIN_SHARE:.0%} of theirs"
 )
 # the share of a row's episodes that a part-measured column's metric is averaged over
 SHARES: dict[str, Callable[[Row], float]] = {

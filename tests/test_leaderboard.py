@@ -277,8 +277,8 @@ def test_time_and_min_dist_are_best_only_where_they_describe_the_row(tmp_path):
     line = next(s for s in md.splitlines() if s.startswith("| reckless |"))
     assert "| 2.000 ± 0.000 |" in line and "| 8.00 ± 0.00 |" in line  # not bold
     assert "**10.00 ± 0.00**" in md and "**0.800 ± 0.000**" in md
-    assert "at least 50% of their episodes" in md
-    assert "at least 50% of their episodes" in lb.to_html([board])
+    rule = "Time among the rows that succeed in at least 50% of their episodes, Min dist among"
+    assert rule in md and rule in lb.to_html([board])
     # where no row succeeds in half its episodes, no time is marked best
     alone = [r for r in recs if r["planner"] == "reckless"]
     alone += [{**r, "planner": "other"} for r in alone]
