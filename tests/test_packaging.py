@@ -271,9 +271,10 @@ def test_the_wheel_carries_the_commit_it_was_built_from(source, wheel):
 
 
 @pytest.mark.slow
-def test_a_wheel_built_from_the_sdist_carries_the_commit(source, tmp_path):
+def test_a_wheel_built_from_the_sdist_carries_the_commit(source, wheel, tmp_path):
     """pip and ``python -m build`` build the wheel from the sdist, which has no ``.git``; an
-    sdist unpacked inside another git repository must not take that repository's commit."""
+    sdist unpacked inside another git repository must not take that repository's commit.
+    The sdist holds all the wheel needs: the two wheels hold the same files."""
     src, commit = source
     sdists = tmp_path / "sdist"
     subprocess.run(
@@ -296,6 +297,7 @@ def test_a_wheel_built_from_the_sdist_carries_the_commit(source, tmp_path):
     (unpacked,) = other.glob("crowdbench-*")
     found = _build_wheel(unpacked, tmp_path / "dist")
     assert zipfile.ZipFile(found).read("crowdbench/_build_commit.txt").decode() == commit + "\n"
+    assert sorted(zipfile.ZipFile(found).namelist()) == sorted(zipfile.ZipFile(wheel).namelist())
 
 
 @pytest.mark.slow
