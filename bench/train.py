@@ -27,7 +27,8 @@ one of 69-78 GFLOP/s 1,905 and 2,120 (ceiling 2,373 and 2,663, ratio 0.78 and 0.
 ``--repeats 7 --iterations 4``, twice within an hour on one machine, 2026-12-24), on one
 of 66.8 GFLOP/s 1,819 (ceiling 2,217, ratio 0.79; the same command, later that day), and on one
 of 45.2 GFLOP/s 1,308 (ceiling 1,585, ratio 0.80; medians of ``--models cpu --repeats 5
---iterations 4``, 2026-12-25). Where the
+--iterations 4``, 2026-12-25), which an hour later, its neighbours quieter, read 80.7 GFLOP/s
+and gave 1,800 (ceiling 2,575, ratio 0.73; single measurements 1,392-2,164). Where the
 ceiling is below about 2,200, then, 2,000 needs a ratio above 0.9: the network, not the env
 (18 % of the wall time), holds the figure.
 
