@@ -30,7 +30,8 @@ of 45.2 GFLOP/s 1,308 (ceiling 1,585, ratio 0.80; medians of ``--models cpu --re
 --iterations 4``, 2026-12-25), which an hour later, its neighbours quieter, read 80.7 GFLOP/s
 and gave 1,800 (ceiling 2,575, ratio 0.73; single measurements 1,392-2,164). Where the
 ceiling is below about 2,200, then, 2,000 needs a ratio above 0.9: the network, not the env
-(18 % of the wall time), holds the figure.
+(18 % of the wall time), holds the figure; above it, the ratio decides (at a ceiling of 2,575,
+2,000 needs 0.78, which the 2026-12-24 machines measured and this one's noisier 0.73 did not).
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and
