@@ -2,12 +2,12 @@
 
 ``pyproject.toml``'s ``[tool.setuptools.cmdclass]`` names them.
 
-``build_py`` writes ``crowdbench/_build_commit.txt`` into the build folder: the commit of
-crowdbench's checkout (``+dirty`` for uncommitted changes to what makes results), or, when it
-builds from an unpacked sdist, the file the sdist carries. ``sdist`` writes that file into the
-sdist's tree. It empties the build folder first, so that no file of an earlier build ships.
-A build from neither writes nothing, and such a wheel's results say
-``commit: unknown``. An editable install reads git itself and gets nothing written.
+``build_py`` empties the build folder, so that no file of an earlier build ships, and writes
+``crowdbench/_build_commit.txt`` into it: when it builds from an unpacked sdist, the file the
+sdist carries; otherwise the commit of crowdbench's checkout (``+dirty`` for uncommitted
+changes to what makes results). ``sdist`` writes that file into the sdist's tree. A build from
+neither writes nothing, and such a wheel's results say ``commit: unknown``. An editable install
+reads git itself and gets nothing written.
 
 The commit is read by ``crowdbench/provenance.py``'s own functions, loaded by their path: the
 build environment has neither crowdbench nor its dependencies to import.
@@ -38,9 +38,13 @@ def _provenance() -> ModuleType:
 
 
 def _commit() -> str | None:
-    """The checkout's commit, else the one an sdist carries, else None."""
+    """The commit an sdist carries, else the checkout's, else None.
+
+    An sdist's is crowdbench's own, wherever it was unpacked and whatever repository it was
+    committed to.
+    """
     provenance = _provenance()
-    return provenance.checkout_commit(ROOT) or provenance.built_commit(ROOT / "crowdbench")
+    return provenance.built_commit(ROOT / "crowdbench") or provenance.checkout_commit(ROOT)
 
 
 def _write(folder: Path, commit: str) -> None:

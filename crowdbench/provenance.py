@@ -55,15 +55,19 @@ def checkout_commit(root: Path) -> str | None:
     their checkpoints), the suites and the pinned dependencies (:data:`RESULT_SOURCES`). Other
     tracked files (training logs being written, README, tests) do not change an episode.
 
-    ``root`` must hold crowdbench's own ``pyproject.toml`` and be the top of its git work
-    tree: an installed wheel lies in ``site-packages``, and an unpacked sdist in some folder,
-    either of which may sit inside some other git repository, whose commit is not ours.
+    ``root`` must hold crowdbench's own ``pyproject.toml``, and that file must be in git: at
+    the top of crowdbench's own work tree, or tracked by the repository around it (a copy of
+    crowdbench committed into a lab's repository, whose commit then pins it). An installed
+    wheel lies in ``site-packages``, and an unpacked sdist in some folder, either of which may
+    sit inside some other git repository that does not track it: that commit is not ours.
     """
     if not _names_crowdbench(root):
         return None
     try:
         top = _git(root, "rev-parse", "--show-toplevel")
-        if top is None or Path(top).resolve() != root.resolve():
+        if top is None:
+            return None
+        if Path(top).resolve() != root.resolve() and not _tracked(root, "pyproject.toml"):
             return None
         commit = _git(root, "rev-parse", "HEAD")
         if commit is None:
@@ -87,6 +91,11 @@ def _git(root: Path, *args: str) -> str | None:
     """``git -C root ARGS``'s output, stripped; None where git fails."""
     out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=5)
     return out.stdout.strip() if out.returncode == 0 else None
+
+
+def _tracked(root: Path, name: str) -> bool:
+    """Whether git tracks ``root / name`` in the repository around ``root``."""
+    return _git(root, "ls-files", "--error-unmatch", "--", name) is not None
 
 
 def _names_crowdbench(root: Path) -> bool:

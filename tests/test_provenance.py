@@ -42,21 +42,38 @@ def test_a_git_repository_that_is_not_crowdbench_gives_no_commit(tmp_path):
     assert code_version()["commit"] != "unknown"  # this checkout is crowdbench's
 
 
-def test_crowdbench_inside_another_repository_is_not_a_checkout(tmp_path):
-    """An sdist unpacked in someone's repository holds crowdbench's pyproject.toml, but the
-    commit git finds there is theirs: only the top of a work tree is a checkout."""
+def test_crowdbench_inside_another_repository_counts_only_where_that_repository_tracks_it(
+    tmp_path,
+):
+    """An sdist unpacked in someone's repository holds crowdbench's pyproject.toml, but their
+    commit does not pin it until they commit it: then it is a vendored copy, and it does."""
 
     def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+        out = subprocess.run(
+            ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        return out.stdout.strip()
 
-    inner = tmp_path / "crowdbench-0.1.0"
-    inner.mkdir()
-    (inner / "pyproject.toml").write_text('[project]\nname = "crowdbench"\n')
+    (tmp_path / "theirs.txt").write_text("their project\n")
     git("init", "-q")
     git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
-    assert checkout_commit(inner) is None
+    git("commit", "-qm", "theirs")
+    inner = tmp_path / "crowdbench-0.1.0"
+    (inner / "planners").mkdir(parents=True)
+    (inner / "pyproject.toml").write_text('[project]\nname = "crowdbench"\n')
+    (inner / "planners" / "p.py").write_text("x = 1\n")
+    assert checkout_commit(inner) is None  # untracked: their HEAD says nothing of these files
     assert code_version(inner)["commit"] == "unknown"
+    git("add", ".")
+    git("commit", "-qm", "vendor crowdbench")
+    vendored = git("rev-parse", "HEAD")
+    assert checkout_commit(inner) == vendored
+    (inner / "planners" / "p.py").write_text("x = 2\n")  # the dirty check looks inside the copy
+    assert checkout_commit(inner) == vendored + "+dirty"
+    assert code_version()["commit"] != "unknown"  # this checkout is crowdbench's
 
 
 def test_an_installed_package_reports_the_commit_its_build_wrote(tmp_path):
