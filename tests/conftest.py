@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import subprocess
 import sys
 import types
 from pathlib import Path
@@ -118,3 +119,14 @@ def write_planner_package(folder: Path, package: str, module: str = "planner") -
         "        return preferred_velocity(obs)\n"
     )
     return f"{package}.{module}:Straight"
+
+
+def git(folder: Path, *args: str) -> str:
+    """``git -C folder ARGS`` under a test identity (it commits), checked; its output, stripped."""
+    out = subprocess.run(
+        ["git", "-C", str(folder), "-c", "user.name=t", "-c", "user.email=t@t", *args],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return out.stdout.strip()

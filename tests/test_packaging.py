@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import write_planner_package
+from conftest import git, write_planner_package
 
 import crowdbench
 from crowdbench.resources import shipped_suites, suites_dir
@@ -176,20 +176,10 @@ def _venv_python(venv: Path) -> Path:
 
 def _commit_all(folder: Path) -> str:
     """``git init`` ``folder``, commit everything in it, and return the commit."""
-
-    def git(*args: str) -> str:
-        out = subprocess.run(
-            ["git", "-C", str(folder), "-c", "user.name=t", "-c", "user.email=t@t", *args],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        return out.stdout.strip()
-
-    git("init", "-q")
-    git("add", "-A")
-    git("commit", "-qm", "build")
-    return git("rev-parse", "HEAD")
+    git(folder, "init", "-q")
+    git(folder, "add", "-A")
+    git(folder, "commit", "-qm", "build")
+    return git(folder, "rev-parse", "HEAD")
 
 
 def _build_wheel(src: Path, dist: Path) -> Path:

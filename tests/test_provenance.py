@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import subprocess
+from conftest import git
 
 from crowdbench.provenance import BUILD_COMMIT_FILE, built_commit, checkout_commit, code_version
 
@@ -10,16 +10,13 @@ from crowdbench.provenance import BUILD_COMMIT_FILE, built_commit, checkout_comm
 def test_only_changes_to_what_makes_results_mark_the_code_dirty(tmp_path):
     """Training logs written during a run do not make its results '+dirty'; a planner edit does."""
 
-    def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
-
     (tmp_path / "planners").mkdir()
     (tmp_path / "planners" / "p.py").write_text("x = 1\n")
     (tmp_path / "progress.jsonl").write_text("{}\n")
     (tmp_path / "pyproject.toml").write_text('[project]\nname = "crowdbench"\n')
-    git("init", "-q")
-    git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    git(tmp_path, "init", "-q")
+    git(tmp_path, "add", ".")
+    git(tmp_path, "commit", "-qm", "init")
     clean = code_version(tmp_path)["commit"]
     assert len(clean) == 40 and not clean.endswith("+dirty")
     (tmp_path / "progress.jsonl").write_text("{}\n{}\n")
@@ -31,13 +28,10 @@ def test_only_changes_to_what_makes_results_mark_the_code_dirty(tmp_path):
 def test_a_git_repository_that_is_not_crowdbench_gives_no_commit(tmp_path):
     """A wheel in a venv inside someone's repository must not record that repository's commit."""
 
-    def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
-
     (tmp_path / "pyproject.toml").write_text('[project]\nname = "their-project"\n')
-    git("init", "-q")
-    git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    git(tmp_path, "init", "-q")
+    git(tmp_path, "add", ".")
+    git(tmp_path, "commit", "-qm", "init")
     assert code_version(tmp_path)["commit"] == "unknown"
     assert code_version()["commit"] != "unknown"  # this checkout is crowdbench's
 
@@ -48,28 +42,19 @@ def test_crowdbench_inside_another_repository_counts_only_where_that_repository_
     """An sdist unpacked in someone's repository holds crowdbench's pyproject.toml, but their
     commit does not pin it until they commit it: then it is a vendored copy, and it does."""
 
-    def git(*args):
-        out = subprocess.run(
-            ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        return out.stdout.strip()
-
     (tmp_path / "theirs.txt").write_text("their project\n")
-    git("init", "-q")
-    git("add", ".")
-    git("commit", "-qm", "theirs")
+    git(tmp_path, "init", "-q")
+    git(tmp_path, "add", ".")
+    git(tmp_path, "commit", "-qm", "theirs")
     inner = tmp_path / "crowdbench-0.1.0"
     (inner / "planners").mkdir(parents=True)
     (inner / "pyproject.toml").write_text('[project]\nname = "crowdbench"\n')
     (inner / "planners" / "p.py").write_text("x = 1\n")
     assert checkout_commit(inner) is None  # untracked: their HEAD says nothing of these files
     assert code_version(inner)["commit"] == "unknown"
-    git("add", ".")
-    git("commit", "-qm", "vendor crowdbench")
-    vendored = git("rev-parse", "HEAD")
+    git(tmp_path, "add", ".")
+    git(tmp_path, "commit", "-qm", "vendor crowdbench")
+    vendored = git(tmp_path, "rev-parse", "HEAD")
     assert checkout_commit(inner) == vendored
     (inner / "planners" / "p.py").write_text("x = 2\n")  # the dirty check looks inside the copy
     assert checkout_commit(inner) == vendored + "+dirty"
