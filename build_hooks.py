@@ -37,18 +37,20 @@ def _provenance() -> ModuleType:
     return module
 
 
+PROVENANCE = _provenance()
+
+
 def _commit() -> str | None:
     """The commit an sdist carries, else the checkout's, else None.
 
     An sdist's is crowdbench's own, wherever it was unpacked and whatever repository it was
     committed to.
     """
-    provenance = _provenance()
-    return provenance.built_commit(ROOT / "crowdbench") or provenance.checkout_commit(ROOT)
+    return PROVENANCE.built_commit(ROOT / "crowdbench") or PROVENANCE.checkout_commit(ROOT)
 
 
 def _write(folder: Path, commit: str) -> None:
-    target = folder / "crowdbench" / _provenance().BUILD_COMMIT_FILE
+    target = folder / "crowdbench" / PROVENANCE.BUILD_COMMIT_FILE
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(commit + "\n")
 

@@ -285,13 +285,17 @@ def _scored(record: Mapping[str, Any], source: str) -> EpisodeRecord:
     return EpisodeRecord.from_dict({k: record[k] for k in RECORD_KEYS}, source)
 
 
+def _describes(col: Column, row: Row) -> bool:
+    """Whether ``col``'s value describes ``row``: it is measured on enough of its episodes."""
+    return col.measured_on is None or SHARES[col.measured_on](row) >= MIN_SHARE
+
+
 def _best(board: Board, col: Column) -> float | None:
     """The best mean of ``col`` on ``board``, among the rows it describes (:data:`MIN_SHARE`)."""
-    share = SHARES[col.measured_on] if col.measured_on else None
     values = [
         r.mean(col.key)
         for r in board.rows
-        if not math.isnan(r.mean(col.key)) and (share is None or share(r) >= MIN_SHARE)
+        if not math.isnan(r.mean(col.key)) and _describes(col, r)
     ]
     if not values or col.higher_is_better is None or len(board.rows) < 2:
         return None
@@ -301,10 +305,7 @@ def _best(board: Board, col: Column) -> float | None:
 def is_best(board: Board, col: Column, row: Row) -> bool:
     """Whether ``row`` holds the best value of ``col`` on ``board`` (marked in bold)."""
     best = _best(board, col)
-    if best is None:
-        return False
-    share = SHARES[col.measured_on] if col.measured_on else None
-    if share is not None and not share(row) >= MIN_SHARE:
+    if best is None or not _describes(col, row):
         return False
     return math.isclose(row.mean(col.key), best, rel_tol=1e-12)
 
