@@ -117,6 +117,14 @@ class TrainConfig:
         doc="torch threads for the PPO update alone (0: torch_threads); 2 use both cores of "
         "an otherwise idle 2-core machine while the env waits",
     )
+    processes: int = param(
+        1,
+        ge=1,
+        le=64,
+        doc="training processes, one core each: each steps num_envs / processes of the worlds "
+        "and PPO averages their gradients (crowdbench.training.parallel; 2 on an otherwise "
+        "idle 2-core machine)",
+    )
     ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
     critic_warmup_steps: int = param(
         0,
@@ -246,6 +254,7 @@ OPERATIONAL_KEYS = frozenset(
         "print_every",
         "torch_threads",
         "update_threads",
+        "processes",
     }
 )
 """Keys a resumed run may change: how long and how it runs, not what it learns."""

@@ -7,7 +7,9 @@ them by ``class_name``, as rsl-rl's configs do); this module knows none of them.
   ``lr``; docs/definitions.md §6 asks RMSProp with ``alpha`` 0.99, ``eps`` 1e-5) and, with the
   critic's ``share_trunk``, the actor's ``trunk`` handed to the critic (CrowdNav++ shares it).
 * :class:`CrowdRunner` is rsl-rl's ``OnPolicyRunner`` loop with per-iteration callbacks,
-  atomic checkpoints that carry the env's episode counters, and a ``weights_only`` loader.
+  atomic checkpoints that carry the env's episode counters, and a ``weights_only`` loader;
+  in one process of a data-parallel run (:mod:`crowdbench.training.parallel`) it sets up
+  rsl-rl's multi-GPU path over ``gloo`` on CPU.
   :meth:`CrowdRunner.learn` copies the body of ``OnPolicyRunner.learn`` (rsl-rl 5.5.1), which
   has no hook between iterations: it adds the callbacks (progress log, checkpoints, snapshots,
   stop on a signal), counts steps and wall time across sessions, and prints rsl-rl's console
@@ -43,6 +45,7 @@ from rsl_rl.utils import (
 from tensordict import TensorDict
 
 from crowdbench.config import ConfigError
+from crowdbench.training.parallel import SOLO, Group, check_same_weights, env_state
 
 CHECKPOINT_KEYS = ("iter", "actor_state_dict", "critic_state_dict")  # what :meth:`save` writes
 
@@ -167,7 +170,10 @@ class CrowdRunner(OnPolicyRunner):
         log_dir: str | None = None,
         device: str = "cpu",
         print_every: int = 10,
+        group: Group = SOLO,
     ) -> None:
+        """``group``: this process's place in a data-parallel run (:data:`SOLO`: alone)."""
+        self.group = group
         super().__init__(env, train_cfg, log_dir, device)
         self.callbacks: list[IterationCallback] = []
         self.iterations_done = 0
@@ -176,10 +182,31 @@ class CrowdRunner(OnPolicyRunner):
         self.print_every = print_every
         self._writer_ready = False
 
+    def _configure_multi_gpu(self) -> None:
+        """rsl-rl's multi-GPU settings from :attr:`group`, on CPU (rsl-rl's own asks CUDA).
+
+        The process group is joined already (:func:`crowdbench.training.parallel.join_group`);
+        alone, rsl-rl's single-process settings, whatever ``WORLD_SIZE`` the shell holds.
+        """
+        self.gpu_world_size = self.group.size
+        self.is_distributed = self.group.size > 1
+        self.gpu_local_rank = self.gpu_global_rank = self.group.rank
+        self.cfg["multi_gpu"] = (
+            {
+                "global_rank": self.group.rank,
+                "local_rank": self.group.rank,
+                "world_size": self.group.size,
+            }
+            if self.is_distributed
+            else None
+        )
+
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
         """Run ``num_learning_iterations`` PPO iterations (rsl-rl's loop, plus the callbacks)."""
         obs = self.env.get_observations().to(self.device)
         self.alg.train_mode()
+        if self.is_distributed:  # as rsl-rl's loop: every process starts from rank 0's weights
+            self.alg.broadcast_parameters()
         if not self._writer_ready:
             self.logger.init_logging_writer()
             self._writer_ready = True
@@ -210,7 +237,7 @@ class CrowdRunner(OnPolicyRunner):
             learn_time = time.time() - start
             self.current_learning_iteration = it
             self.iterations_done = it + 1
-            self.env_steps += steps_per_env * self.env.num_envs
+            self.env_steps += steps_per_env * self.env.num_envs * self.group.size
             self.wall_time += collect_time + learn_time
             quiet = not self.print_every or (it + 1) % self.print_every
             with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
@@ -240,7 +267,15 @@ class CrowdRunner(OnPolicyRunner):
                 break
 
     def save(self, path: str | Path, infos: dict | None = None) -> None:
-        """Write the training state (models, optimizer, env counters, RNG) atomically."""
+        """Write the training state (models, optimizer, env counters, RNG) atomically.
+
+        In a data-parallel run every process calls it (the env counters are gathered from
+        all) and rank 0 writes the file, with its own RNG state.
+        """
+        check_same_weights(self.group, [self.alg.actor, self.alg.critic])
+        worlds = env_state(self.env, self.group) if hasattr(self.env, "state_dict") else None
+        if not self.group.lead:
+            return
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         state = self.alg.save()
@@ -249,8 +284,8 @@ class CrowdRunner(OnPolicyRunner):
         state["env_steps"] = self.env_steps
         state["wall_time"] = self.wall_time
         state["torch_rng"] = torch.get_rng_state()
-        if hasattr(self.env, "state_dict"):
-            state["env_state"] = self.env.state_dict()
+        if worlds is not None:
+            state["env_state"] = worlds
         tmp = path.with_name(path.name + ".tmp")
         torch.save(state, tmp)
         os.replace(tmp, path)

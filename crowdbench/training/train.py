@@ -65,6 +65,18 @@ from crowdbench.training.config import (
     training_scenario,
 )
 from crowdbench.training.learner import Learner, learner_of
+from crowdbench.training.parallel import (
+    SOLO,
+    Group,
+    ParallelError,
+    Workers,
+    check_split,
+    gather,
+    join_group,
+    leave_group,
+    seed_rank,
+    share,
+)
 from crowdbench.training.rsl import CrowdRunner, read_checkpoint
 from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
 
@@ -75,32 +87,38 @@ FINAL_WINDOW = 1000  # episodes over which the final training rates are reported
 
 
 def make_runner(
-    cfg: TrainConfig, log_dir: str | Path | None, device: str = "cpu"
+    cfg: TrainConfig, log_dir: str | Path | None, device: str = "cpu", group: Group = SOLO
 ) -> tuple[CrowdRunner, CrowdVecEnv]:
-    """Seed torch, build the env and the rsl-rl runner of ``cfg``."""
+    """Seed torch, build the env and the rsl-rl runner of ``cfg`` (of ``group``'s worlds)."""
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)
     learner: Learner = learner_of(cfg.planner)
-    env = CrowdVecEnv(
-        training_scenario(cfg),
-        cfg.num_envs,
-        seed=cfg.env_seed,
-        device=device,
-        inputs=learner.inputs,
-    )
     if cfg.num_envs % cfg.ppo.num_mini_batches:
         raise ConfigError(
             f"num_envs {cfg.num_envs} is not a multiple of ppo.num_mini_batches "
             f"{cfg.ppo.num_mini_batches} (recurrent mini-batches split the envs)"
         )
+    check_split(cfg.num_envs, group.size, cfg.ppo.num_mini_batches)
+    first, count = group.worlds(cfg.num_envs)
+    env = CrowdVecEnv(
+        training_scenario(cfg),
+        count,
+        seed=cfg.env_seed,
+        device=device,
+        inputs=learner.inputs,
+        first_world=first,
+        total_worlds=cfg.num_envs,
+    )
     runner = CrowdRunner(
         env,
         rsl_config(cfg),
         log_dir=None if log_dir is None else str(log_dir),
         device=device,
-        print_every=cfg.print_every,
+        print_every=cfg.print_every if group.lead else 0,
+        group=group,
     )
+    seed_rank(cfg.seed, group, 0)
     return runner, env
 
 
@@ -122,9 +140,19 @@ class ProgressLog:
                     kept.append(line)
         path.write_text("".join(line + "\n" for line in kept))
 
-    def write(self, runner: CrowdRunner, env: CrowdVecEnv, stats: dict[str, Any]) -> None:
-        """Append the row of the iteration just finished."""
-        episodes = env.pop_episodes()
+    def write(
+        self,
+        runner: CrowdRunner,
+        stats: dict[str, Any],
+        episodes: list[EpisodeStats],
+        terms: dict[str, float],
+        worlds: int,
+    ) -> None:
+        """Append the row of the iteration just finished.
+
+        ``episodes``: those finished in it; ``terms``: the reward terms' means per robot-step;
+        ``worlds``: the run's worlds (of every process).
+        """
         self.recent.extend(episodes)
         n = len(episodes)
         row: dict[str, Any] = {
@@ -137,14 +165,14 @@ class ProgressLog:
         }
         for outcome in OUTCOMES:
             row[f"{outcome}_rate"] = sum(e.outcome == outcome for e in episodes) / n if n else None
-        row.update({f"reward/{k}": v for k, v in env.pop_reward_terms().items()})
+        row.update({f"reward/{k}": v for k, v in terms.items()})
         row.update({f"loss/{k}": float(v) for k, v in stats["loss"].items()})
         row["action_std"] = stats["action_std"]
         row["learning_rate"] = float(runner.alg.optimizer.param_groups[0]["lr"])
         if getattr(runner.alg, "actor_frozen", False):  # a critic warm-up's update
             row["actor_held"] = True
         row["fps"] = round(
-            env.num_envs
+            worlds
             * runner.cfg["num_steps_per_env"]
             / max(stats["collect_time"] + stats["learn_time"], 1e-9),
             1,
@@ -232,21 +260,91 @@ def train(
             return exported
     if not (resume and ckpt.exists()):
         (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
-    runner, env = make_runner(cfg, out / "tb")
+    stop_signal: list[int] = []
+    previous = _install_stop_handlers(stop_signal)
+    try:
+        if cfg.processes == 1:
+            runner, env, log = _session(cfg, out, resume, SOLO, stop_signal)
+        else:
+            runner, env, log = _parallel_session(cfg, out, resume, stop_signal)
+    finally:
+        _restore_handlers(previous)
+    if stop_signal:
+        print(
+            f"stopped at iteration {runner.iterations_done}: run again to resume", file=sys.stderr
+        )
+        raise SystemExit(128 + stop_signal[0])
+    assert log is not None  # rank 0 keeps the log
+    return export_run(runner, env, cfg, out, log.final_rates())
+
+
+def _parallel_session(
+    cfg: TrainConfig, out: Path, resume: bool, stop_signal: list[int]
+) -> tuple[CrowdRunner, CrowdVecEnv, ProgressLog | None]:
+    """:func:`_session` as rank 0 of ``cfg.processes``, the other ranks started and joined."""
+    workers = Workers(_rank_main, cfg.processes, (cfg, str(out), resume))
+    group = SOLO
+    try:
+        group = join_group(0, cfg.processes, workers.store)
+        session = _session(cfg, out, resume, group, stop_signal)
+    except BaseException as exc:
+        # a worker that is gone drops its connections: give its end a moment to show
+        problem = workers.failed(wait=5.0 if isinstance(exc, RuntimeError) else 0.0)
+        workers.stop()
+        if problem and not isinstance(exc, KeyboardInterrupt):
+            raise ParallelError(
+                f"{problem}; its error, if it raised one, is printed above; the run resumes "
+                f"from its last checkpoint"
+            ) from exc
+        raise
+    finally:
+        leave_group(group)
+    workers.join()
+    return session
+
+
+def _rank_main(rank: int, size: int, store: Path, cfg: TrainConfig, out: str, resume: bool) -> None:
+    """Rank ``rank`` of a data-parallel run: :func:`_session`, writing nothing, printing none.
+
+    A Ctrl-C reaches every process of the terminal: this one ignores it and stops when rank 0
+    says (see :mod:`crowdbench.training.parallel`).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    group = join_group(rank, size, store)
+    try:
+        with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
+            _session(cfg, Path(out), resume, group, [])
+    finally:
+        leave_group(group)
+
+
+def _session(
+    cfg: TrainConfig, out: Path, resume: bool, group: Group, stop_signal: list[int]
+) -> tuple[CrowdRunner, CrowdVecEnv, ProgressLog | None]:
+    """Train this session of the run in ``out``: its runner, env and progress log (rank 0's).
+
+    Every process of a data-parallel run calls it (``group``); rank 0 alone writes files and
+    prints. ``stop_signal`` gets the signal that stops the run (rank 0's handlers fill it).
+    """
+    lead = group.lead
+    ckpt = out / CHECKPOINT
+    runner, env = make_runner(cfg, out / "tb" if lead else None, group=group)
     runner.add_git_repo_to_log(__file__)
     if resume and ckpt.exists():
         runner.load(ckpt)
-        print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
-    elif cfg.init_from is not None:
+        seed_rank(cfg.seed, group, runner.iterations_done)
+        if lead:
+            print(f"resumed {ckpt} at iteration {runner.iterations_done}, {runner.env_steps} steps")
+    elif cfg.init_from is not None and lead:  # the others take rank 0's weights as learning starts
         warm_start(runner, Path(cfg.init_from), out, cfg.planner, cfg.warm_start_std)
     batch = iteration_steps(cfg)
     iterations = max(1, math.ceil(cfg.total_steps / batch))
-    log = ProgressLog(out / PROGRESS, runner.iterations_done)
+    log = ProgressLog(out / PROGRESS, runner.iterations_done) if lead else None
     last_save = time.monotonic()
     snapshots_done = runner.env_steps // cfg.snapshot_steps if cfg.snapshot_steps else 0
-    stop_signal: list[int] = []
 
-    ppo, offset = to_dict(cfg.ppo), init_steps(out)
+    # rank 0's count: it wrote init_from.json (a warm start) just now
+    ppo, offset = to_dict(cfg.ppo), share(group, [init_steps(out)])[0]
     fixed = cfg.ppo.schedule == "fixed"
     if fixed:
         set_learning_rate(runner, learning_rate_at(ppo, runner.env_steps + offset))
@@ -260,16 +358,24 @@ def train(
         r.alg.actor_frozen = r.env_steps < cfg.critic_warmup_steps  # type: ignore[attr-defined]
 
     hold_actor(runner)
-    if runner.alg.actor_frozen:  # type: ignore[attr-defined]
+    if runner.alg.actor_frozen and lead:  # type: ignore[attr-defined]
         print(f"critic warm-up: the actor is held until {cfg.critic_warmup_steps} steps")
 
     def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
         nonlocal last_save, snapshots_done
-        log.write(r, env, stats)
+        episodes, terms = gather(group, env.pop_episodes()), gather(group, env.pop_reward_terms())
+        if log is not None and episodes is not None and terms is not None:
+            log.write(
+                r, stats, [e for part in episodes for e in part], mean_terms(terms), cfg.num_envs
+            )
         hold_actor(r)
         if fixed:  # the next one's; an adaptive schedule sets its own in each update
             set_learning_rate(r, learning_rate_at(ppo, r.env_steps + offset))
-        if time.monotonic() - last_save >= cfg.checkpoint_minutes * 60:
+        late = time.monotonic() - last_save >= cfg.checkpoint_minutes * 60
+        stop, due = share(group, [stop_signal[0] if stop_signal else 0, late])
+        if stop and not stop_signal:  # rank 0's signal, in the other ranks
+            stop_signal.append(stop)
+        if due:
             r.save(ckpt)
             last_save = time.monotonic()
         if cfg.snapshot_steps and r.env_steps // cfg.snapshot_steps > snapshots_done:
@@ -278,18 +384,14 @@ def train(
         return bool(stop_signal)
 
     runner.callbacks.append(on_iteration)
-    previous = _install_stop_handlers(stop_signal)
-    try:
-        runner.learn(max(0, iterations - runner.iterations_done))
-    finally:
-        _restore_handlers(previous)
+    runner.learn(max(0, iterations - runner.iterations_done))
     runner.save(ckpt)
-    if stop_signal:
-        print(
-            f"stopped at iteration {runner.iterations_done}: run again to resume", file=sys.stderr
-        )
-        raise SystemExit(128 + stop_signal[0])
-    return export_run(runner, env, cfg, out, log.final_rates())
+    return runner, env, log
+
+
+def mean_terms(parts: list[dict[str, float]]) -> dict[str, float]:
+    """The reward terms' means per robot-step over processes that stepped alike (``parts``)."""
+    return {k: sum(p[k] for p in parts) / len(parts) for k in parts[0]}
 
 
 def finished_export(out: Path, cfg: TrainConfig, state: dict[str, Any]) -> Path | None:
@@ -608,13 +710,17 @@ def _restore_handlers(previous: dict[int, Any]) -> None:
 def run_train_command(args: argparse.Namespace) -> int:
     """``crowdbench train`` with parsed arguments (see :mod:`crowdbench.training.arguments`)."""
     out = args.out or str(Path("runs") / "train" / Path(args.config).stem)
-    path = train(
-        args.config,
-        out,
-        resume=not args.no_resume,
-        total_steps=args.steps,
-        export_from=args.export_from,
-    )
+    try:
+        path = train(
+            args.config,
+            out,
+            resume=not args.no_resume,
+            total_steps=args.steps,
+            export_from=args.export_from,
+        )
+    except ParallelError as exc:  # a worker's own traceback is above; rank 0's adds nothing
+        print(f"crowdbench: error: {exc}", file=sys.stderr)
+        return 1
     print(f"checkpoint: {path}")
     return 0
 

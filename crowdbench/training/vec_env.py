@@ -11,9 +11,13 @@ once, and ``reset_agents`` forgets the rows of a world whose episode restarts.
 
 Episodes: world ``b`` of an env with seed ``s`` plays episodes ``k = b, b + B, b + 2B, ...`` of
 seed ``s`` (docs/definitions.md §2: each a pure function of ``(s, k)``), so a run is
-reproducible and no two worlds play the same scene. Finished worlds restart inside
-:meth:`CrowdVecEnv.step`; the observation returned for them is the first one of their next
-episode.
+reproducible and no two worlds play the same scene. An env can hold a slice of a run's worlds
+(``first_world``, ``total_worlds``: one process of a data-parallel run,
+:mod:`crowdbench.training.parallel`): its world ``b`` is then the run's world
+``g = first_world + b`` and plays ``k = g, g + T, g + 2T, ...`` for ``T`` worlds in all, so the
+processes together play the episodes one process of ``T`` worlds would start with. Finished
+worlds restart inside :meth:`CrowdVecEnv.step`; the observation returned for them is the first
+one of their next episode.
 
 Observations (a ``TensorDict`` of batch size ``[B]``): the groups the learner's ``inputs``
 adapter makes from the robots' observations (:class:`crowdbench.training.learner.Learner`;
@@ -74,8 +78,10 @@ class CrowdVecEnv(VecEnv):
         device: str = "cpu",
         max_neighbors: int | None = None,
         inputs: Inputs | None = None,
+        first_world: int = 0,
+        total_worlds: int | None = None,
     ) -> None:
-        """Build the worlds and start world ``b`` on episode ``b`` of ``seed``.
+        """Build the worlds and start world ``b`` on episode ``first_world + b`` of ``seed``.
 
         Args:
             scenario: the suite (a :class:`Scenario`, a path or a shipped suite name).
@@ -84,12 +90,22 @@ class CrowdVecEnv(VecEnv):
             device: torch device of the observations.
             max_neighbors: neighbour slots ``K`` (default: the robot's, capped as above).
             inputs: the learner's observation adapter (default: every observation array).
+            first_world: the run's index of this env's world 0 (a slice of a larger run).
+            total_worlds: the run's worlds ``T`` in all (default ``num_envs``: the whole run).
         """
         spec = resolve_scenario(scenario)
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        total = num_envs if total_worlds is None else int(total_worlds)
+        if not 0 <= first_world <= total - num_envs:
+            raise ValueError(
+                f"worlds {first_world}..{first_world + num_envs - 1} are not within a run of "
+                f"{total} worlds"
+            )
         self.scenario = spec
         self.num_envs = num_envs
+        self.first_world = int(first_world)
+        self.total_worlds = total
         self.num_actions = 2
         self.device = device
         self.seed = int(seed)
@@ -128,8 +144,8 @@ class CrowdVecEnv(VecEnv):
         self._tensors = self._make_tensors()
 
     def episode_index(self, b: int) -> int:
-        """Episode ``k`` that world ``b`` plays now: ``b + round * B``."""
-        return int(b + self._rounds[b] * self.num_envs)
+        """Episode ``k`` that world ``b`` plays now: ``first_world + b + round * T``."""
+        return int(self.first_world + b + self._rounds[b] * self.total_worlds)
 
     def get_observations(self) -> TensorDict:
         """The current observations (see the module docstring)."""
@@ -237,18 +253,27 @@ class CrowdVecEnv(VecEnv):
         return out
 
     def state_dict(self) -> dict[str, Any]:
-        """Which episode each world plays next, to resume a run on fresh episodes."""
+        """Which episode each world plays next, to resume a run on fresh episodes.
+
+        For a slice of a run (``first_world``, ``total_worlds``) the state holds this env's
+        worlds alone; the run's state is the slices' ``rounds`` joined in world order
+        (:func:`crowdbench.training.parallel.env_state`).
+        """
         return {"num_envs": self.num_envs, "seed": self.seed, "rounds": self._rounds.tolist()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restart every world on the episode after the one it played when ``state`` was saved."""
-        if state.get("num_envs") != self.num_envs or state.get("seed") != self.seed:
+        """Restart every world on the episode after the one it played when ``state`` was saved.
+
+        ``state`` is the whole run's (``total_worlds`` worlds); a slice takes its own worlds'.
+        """
+        if state.get("num_envs") != self.total_worlds or state.get("seed") != self.seed:
             raise ValueError(
                 f"saved env state is for {state.get('num_envs')} worlds of seed "
-                f"{state.get('seed')}, this env has {self.num_envs} of seed {self.seed}"
+                f"{state.get('seed')}, this env has {self.total_worlds} of seed {self.seed}"
             )
         # the episodes in progress when the state was saved are dropped: each world moves on
-        self._rounds = np.asarray(state["rounds"], dtype=np.int64)
+        rounds = np.asarray(state["rounds"], dtype=np.int64)
+        self._rounds = rounds[self.first_world : self.first_world + self.num_envs].copy()
         for b in range(self.num_envs):
             self._restart(b)
         self._tensors = self._make_tensors()

@@ -1,0 +1,131 @@
+"""Data-parallel training (``processes: P``): world slices, the ranks' agreement, failures."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from conftest import TINY_MODEL as TINY
+
+from crowdbench.config import ConfigError
+from crowdbench.training.parallel import (
+    Group,
+    ParallelError,
+    Workers,
+    check_same_weights,
+    check_split,
+    join_group,
+    leave_group,
+)
+from crowdbench.training.vec_env import CrowdVecEnv
+
+
+def test_a_slice_of_the_worlds_plays_the_episodes_those_worlds_play_in_one_process():
+    whole = CrowdVecEnv("low_density", num_envs=4, seed=7)
+    part = CrowdVecEnv("low_density", num_envs=2, seed=7, first_world=2, total_worlds=4)
+    assert [part.episode_index(b) for b in range(2)] == [2, 3]
+    for key, value in part.get_observations().items():
+        assert torch.equal(value, whole.get_observations()[key][2:]), key
+    # a run's state (every world's) loads into a slice: each world moves on to its next round
+    part.load_state_dict({"num_envs": 4, "seed": 7, "rounds": [5, 6, 7, 8]})
+    assert part.state_dict()["rounds"] == [8, 9]
+    assert [part.episode_index(b) for b in range(2)] == [2 + 8 * 4, 3 + 9 * 4]
+    with pytest.raises(ValueError, match="saved env state is for 2 worlds"):
+        part.load_state_dict({"num_envs": 2, "seed": 7, "rounds": [0, 0]})
+    with pytest.raises(ValueError, match="worlds 3..4 are not within a run of 4"):
+        CrowdVecEnv("low_density", num_envs=2, seed=7, first_world=3, total_worlds=4)
+
+
+def test_worlds_must_split_evenly_into_processes_and_then_mini_batches():
+    check_split(64, 2, 2)
+    assert Group(1, 2).worlds(64) == (32, 32)
+    with pytest.raises(ConfigError, match="num_envs 6 is not a multiple of processes 4"):
+        check_split(6, 4, 1)
+    with pytest.raises(ConfigError, match="= 2 worlds per process is not a multiple of ppo"):
+        check_split(4, 2, 4)
+
+
+def _fail(rank: int, size: int, store, code: int) -> None:
+    raise SystemExit(code)
+
+
+def test_a_worker_that_fails_is_named_with_its_exit_code():
+    workers = Workers(_fail, 2, (3,))
+    with pytest.raises(ParallelError, match="rank 1 failed \\(exit code 3\\)"):
+        workers.join(timeout=60)
+    assert not workers.folder.exists()
+
+
+def _weights_of(rank: int, size: int, store, value: float) -> None:
+    group = join_group(rank, size, store)
+    try:
+        layer = torch.nn.Linear(2, 2)
+        torch.nn.init.constant_(layer.weight, value)
+        torch.nn.init.constant_(layer.bias, 0.0)
+        check_same_weights(group, [layer])
+    finally:
+        leave_group(group)
+
+
+@pytest.mark.slow
+def test_ranks_whose_weights_drifted_apart_are_not_saved_as_one_run():
+    workers = Workers(_weights_of, 2, (0.5,))  # rank 1's weights: 0.5; rank 0's: 0.25
+    group = join_group(0, 2, workers.store)
+    try:
+        layer = torch.nn.Linear(2, 2)
+        torch.nn.init.constant_(layer.weight, 0.25)
+        torch.nn.init.constant_(layer.bias, 0.0)
+        with pytest.raises(ParallelError, match="the weights of ranks \\[1\\] differ"):
+            check_same_weights(group, [layer])
+    finally:
+        leave_group(group)
+    workers.join(timeout=60)
+
+
+def _config(tmp_path, **changes) -> str:
+    cfg = {
+        "name": "tiny_low",
+        "scenario": "low_density",
+        "model": TINY,
+        "num_envs": 4,
+        "total_steps": 64,
+        "print_every": 0,
+        "processes": 2,
+        "ppo": {"num_steps_per_env": 8, "learning_rate": 1e-3},
+    }
+    cfg.update(changes)
+    path = tmp_path / f"tiny_{cfg['processes']}.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return str(path)
+
+
+@pytest.mark.slow
+def test_a_two_process_run_is_one_run_reproducible_and_resumable_in_one_process(tmp_path):
+    from crowdbench.training.train import CHECKPOINT, train
+
+    config = _config(tmp_path)
+    paths = [train(config, tmp_path / run) for run in ("a", "b")]
+    policies = [torch.load(p, weights_only=True)["state_dict"] for p in paths]
+    assert all(torch.equal(policies[0][k], policies[1][k]) for k in policies[0])
+    out = tmp_path / "a"
+    rows = [json.loads(line) for line in (out / "progress.jsonl").read_text().splitlines()]
+    assert [r["env_steps"] for r in rows] == [32, 64]  # both processes' worlds
+    again = (tmp_path / "b" / "progress.jsonl").read_text().splitlines()
+    timing = ("wall_time", "fps")  # the rest is the same, row for row
+    assert [{k: v for k, v in json.loads(line).items() if k not in timing} for line in again] == [
+        {k: v for k, v in r.items() if k not in timing} for r in rows
+    ]
+    state = torch.load(out / CHECKPOINT, weights_only=True)
+    assert state["env_steps"] == 64 and state["env_state"]["num_envs"] == 4
+    rounds = np.array(state["env_state"]["rounds"])
+    assert rounds.shape == (4,)
+    info = json.loads(paths[0].with_suffix(".json").read_text())
+    assert info["steps"] == 64 and info["config"]["processes"] == 2
+    # processes is how a run runs, not what it learns: the run goes on in one process
+    train(_config(tmp_path, processes=1), out, total_steps=96)
+    resumed = torch.load(out / CHECKPOINT, weights_only=True)
+    assert resumed["env_steps"] == 96
+    assert np.all(np.array(resumed["env_state"]["rounds"]) > rounds)
