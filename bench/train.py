@@ -50,9 +50,11 @@ import io
 import pstats
 import statistics
 import time
+from pathlib import Path
 
 import torch
 
+from crowdbench.training.parallel import SOLO, Group, Workers, gather, join_group, leave_group
 from crowdbench.training.train import PPOConfig, TrainConfig, make_runner
 
 ITERATIONS = {"cpu": 3, "published": 1}
@@ -85,8 +87,13 @@ def measure(
     threads: int,
     mini_batches: int = 2,
     update_threads: int = 0,
+    group: Group = SOLO,
 ) -> dict[str, float]:
-    """Time PPO with the env and the network-only replay of the same rollouts."""
+    """Time PPO with the env and the network-only replay of the same rollouts.
+
+    ``group``: this process's place in a data-parallel run of ``num_envs`` worlds in all (the
+    figures are the run's; the env's per world-step, this process's).
+    """
     cfg = TrainConfig(
         name="bench",
         scenario=scenario,
@@ -95,10 +102,11 @@ def measure(
         print_every=0,
         torch_threads=threads,
         update_threads=update_threads,
+        processes=group.size,
         ppo=PPOConfig(num_mini_batches=mini_batches),
     )
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models
-        runner, env = make_runner(cfg, None)
+        runner, env = make_runner(cfg, None, group=group)
     runner.learn(1)  # warm-up: numba compilation, allocator, first GRU state
     record: list[tuple] = []
     step = env.step
@@ -117,6 +125,7 @@ def measure(
     ppo_time, ppo_cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = iterations * cfg.ppo.num_steps_per_env * num_envs
     env_time = sum(env.timing.values())
+    local_steps = iterations * cfg.ppo.num_steps_per_env * env.num_envs
 
     alg = runner.alg
     per_it = cfg.ppo.num_steps_per_env
@@ -131,7 +140,10 @@ def measure(
             alg.compute_returns(obs)
         alg.update()
     net_time, net_cpu = time.perf_counter() - t0, time.process_time() - c0
-    world_steps = steps / 1e6
+    cpu = gather(group, (ppo_cpu, net_cpu))  # every process's CPU time counts
+    if cpu is not None:
+        ppo_cpu, net_cpu = (sum(part) for part in zip(*cpu, strict=True))
+    world_steps = local_steps / 1e6
     return {
         "ppo": steps / ppo_time,
         "ceiling": steps / net_time,
@@ -142,6 +154,37 @@ def measure(
         "env_share": env_time / ppo_time,
         **{f"us_{k}": v / world_steps for k, v in env.timing.items()},
     }
+
+
+Setting = tuple[str, str, int, int, int, int, int]
+""":func:`measure`'s arguments before ``group``: model, scenario, envs, iterations, threads..."""
+
+
+def _measure_rank(rank: int, size: int, store: Path, *setting: *Setting) -> None:
+    """Rank ``rank`` of a data-parallel :func:`measure` (rank 0 reports the figures)."""
+    group = join_group(rank, size, store)
+    try:
+        measure(*setting, group=group)
+    finally:
+        leave_group(group)
+
+
+def measure_processes(processes: int, setting: Setting) -> dict[str, float]:
+    """:func:`measure` in ``processes`` processes (``processes: P`` of a training config)."""
+    if processes == 1:
+        return measure(*setting)
+    workers = Workers(_measure_rank, processes, setting)
+    group = SOLO
+    try:
+        group = join_group(0, processes, workers.store)
+        figures = measure(*setting, group=group)
+    except BaseException:
+        workers.stop()
+        raise
+    finally:
+        leave_group(group)
+    workers.join()
+    return figures
 
 
 def profile_env(scenario: str, num_envs: int, steps: int = 60) -> str:
@@ -163,10 +206,11 @@ def profile_env(scenario: str, num_envs: int, steps: int = 60) -> str:
     return out.getvalue()
 
 
-def row(model: str, envs: str, r: dict[str, float]) -> str:
+def row(model: str, envs: str, processes: int, r: dict[str, float]) -> str:
     """One line of the table: a measurement's figures (or their medians)."""
     return (
-        f"{model:>10} {envs:>5} {r['ppo']:>8.0f} {r['ceiling']:>8.0f} {r['ratio']:>6.2f}"
+        f"{model:>10} {envs:>5} {processes:>5} {r['ppo']:>8.0f} {r['ceiling']:>8.0f}"
+        f" {r['ratio']:>6.2f}"
         f" {100 * r['env_share']:>5.0f}% | {'':>11}{r['ppo_cpu']:>6.0f}"
         f" {r['ceiling_cpu']:>7.0f} {r['ratio_cpu']:>5.2f} |"
         f" {'':>19}{r['us_step_many']:>6.1f} {r['us_reset']:>6.1f}"
@@ -190,10 +234,21 @@ def main() -> None:
     parser.add_argument(
         "--repeats", type=int, default=1, help="measurements per size, then a row of medians"
     )
+    parser.add_argument(
+        "--processes",
+        default="1,2",
+        help="training processes (a config's processes), comma-separated: each measured in turn",
+    )
     parser.add_argument("--profile", action="store_true", help="cProfile the env alone")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
+    try:
+        processes = [int(p) for p in args.processes.split(",")]
+    except ValueError:
+        parser.error(f"--processes: expected counts such as 1,2, got {args.processes!r}")
+    if min(processes) < 1:
+        parser.error(f"--processes must be at least 1, got {args.processes}")
     rows, n_in, n_out = GEMM_SHAPE
     print(
         f"machine: {gemm_rate():.1f} GFLOP/s, one thread's float32 linear"
@@ -205,7 +260,8 @@ def main() -> None:
         "env-steps/s: PPO with the env | network only on recorded observations"
     )
     header = (
-        f"{'model':>10} {'envs':>5} {'PPO':>8} {'ceiling':>8} {'ratio':>6} {'env %':>6}"
+        f"{'model':>10} {'envs':>5} {'proc.':>5} {'PPO':>8} {'ceiling':>8} {'ratio':>6}"
+        f" {'env %':>6}"
         f" | per CPU-s: {'PPO':>6} {'ceiling':>7} {'ratio':>5}"
         f" | us per world-step: {'step':>6} {'reset':>6} {'observe':>7} {'tensors':>7}"
     )
@@ -214,14 +270,17 @@ def main() -> None:
     for model in args.models.split(","):
         for n in (int(e) for e in args.envs.split(",")):
             its = args.iterations or ITERATIONS.get(model, 2)
-            runs = []
-            for _ in range(args.repeats):
-                r = measure(model, args.scenario, n, its, *settings)
-                runs.append(r)
-                print(row(model, str(n), r), flush=True)
-            if len(runs) > 1:
-                medians = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
-                print(row(model, "med.", medians), flush=True)
+            runs: dict[int, list[dict[str, float]]] = {p: [] for p in processes}
+            for _ in range(args.repeats):  # the process counts in turn: paired in time
+                for p in processes:
+                    setting: Setting = (model, args.scenario, n, its, *settings)
+                    r = measure_processes(p, setting)
+                    runs[p].append(r)
+                    print(row(model, str(n), p, r), flush=True)
+            for p, done in runs.items():
+                if len(done) > 1:
+                    medians = {k: statistics.median(r[k] for r in done) for k in done[0]}
+                    print(row(model, "med.", p, medians), flush=True)
     if args.profile:
         print(profile_env(args.scenario, int(args.envs.split(",")[0])))
 

@@ -129,3 +129,16 @@ def test_a_two_process_run_is_one_run_reproducible_and_resumable_in_one_process(
     resumed = torch.load(out / CHECKPOINT, weights_only=True)
     assert resumed["env_steps"] == 96
     assert np.all(np.array(resumed["env_state"]["rounds"]) > rounds)
+
+
+def test_a_run_that_does_not_split_into_its_processes_stops_before_any_starts(tmp_path, capsys):
+    from crowdbench.cli import main
+    from crowdbench.training.train import train
+
+    config = _config(tmp_path, processes=3)
+    with pytest.raises(ConfigError, match="tiny_3.yaml: num_envs 4 is not a multiple of proc"):
+        train(config, tmp_path / "run")
+    out = str(tmp_path / "run")
+    assert main(["train", config, "--out", out, "--processes", "4"]) == 2
+    assert "--processes: num_envs 4 / processes 4 = 1 worlds per process" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

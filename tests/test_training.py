@@ -237,6 +237,10 @@ def test_tiny_training_run_resumes_and_its_checkpoint_drives_the_robot(tmp_path,
     assert path.stat().st_mtime_ns == written
     assert len((out / "progress.jsonl").read_text().splitlines()) == 2
     assert "finished at 64 steps (iteration 2), exported as tiny_low.pt" in capsys.readouterr().out
+    # how it runs (processes, threads, printing) is not what it learns: still finished
+    (tmp_path / "how").mkdir()
+    assert train(_tiny_config(tmp_path / "how", processes=2, print_every=5), out) == path
+    assert path.stat().st_mtime_ns == written
     # the training state loads without unpickling code; a longer budget resumes from it
     state = torch.load(out / CHECKPOINT, weights_only=True)
     assert state["iter"] == 2

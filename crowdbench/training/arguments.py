@@ -32,6 +32,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         help="total environment steps (overrides config), rounded up to whole PPO iterations "
         "of num_envs x ppo.num_steps_per_env steps (480 in the shipped configs)",
     )
+    parser.add_argument(
+        "--processes",
+        type=positive_int,
+        help="training processes, one core each (overrides the config's processes): each "
+        "steps num_envs / P of the worlds and PPO averages their gradients; a run may resume "
+        "with another count",
+    )
     parser.add_argument("--no-resume", action="store_true", help="start over in --out")
     parser.add_argument(
         "--export-from",

@@ -55,8 +55,8 @@ import torch
 import yaml
 
 from crowdbench.config import ConfigError, to_dict
-from crowdbench.training.config import PPOConfig as PPOConfig
 from crowdbench.training.config import (
+    OPERATIONAL_KEYS,
     TrainConfig,
     learning_rate_at,
     load_config,
@@ -64,6 +64,7 @@ from crowdbench.training.config import (
     rsl_config,
     training_scenario,
 )
+from crowdbench.training.config import PPOConfig as PPOConfig
 from crowdbench.training.learner import Learner, learner_of
 from crowdbench.training.parallel import (
     SOLO,
@@ -211,6 +212,7 @@ def train(
     resume: bool = True,
     total_steps: int | None = None,
     export_from: str | Path | None = None,
+    processes: int | None = None,
 ) -> Path:
     """Train the policy of ``config_path`` in ``out_dir`` and export it; returns ``NAME.pt``.
 
@@ -219,6 +221,8 @@ def train(
         out_dir: run folder (see the module docstring); created if missing.
         resume: continue from ``OUT/checkpoints/last.pt`` when it exists.
         total_steps: environment steps of the whole run (overrides the config's).
+        processes: training processes (overrides the config's ``processes``; see
+            :mod:`crowdbench.training.parallel`).
         export_from: train nothing: export the policy of this training state of the run
             (a snapshot ``OUT/checkpoints/step_<steps>.pt``, or ``last.pt``; its path, or
             its name alone) instead; its
@@ -231,6 +235,13 @@ def train(
     cfg = load_config(config_path)
     if total_steps is not None:
         cfg = dataclasses.replace(cfg, total_steps=int(total_steps))
+    if processes is not None:
+        cfg = dataclasses.replace(cfg, processes=int(processes))
+    try:  # before any process starts
+        check_split(cfg.num_envs, cfg.processes, cfg.ppo.num_mini_batches)
+    except ConfigError as exc:
+        given = "--processes" if processes is not None else f"{config_path}"
+        raise ConfigError(f"{given}: {exc}") from None
     out = Path(out_dir)
     if export_from is not None:
         return _export_state(cfg, out, Path(export_from))
@@ -411,7 +422,10 @@ def finished_export(out: Path, cfg: TrainConfig, state: dict[str, Any]) -> Path 
         return None
     same = info.get("iterations") == int(state["iter"]) and "exported_from" not in info
     config = json.loads(json.dumps(to_dict(cfg)))  # as the JSON holds it (string keys)
-    return path if same and info.get("config") == config else None
+    # how the run ran (threads, processes, how often it printed) does not make another policy
+    learned = {k: v for k, v in config.items() if k not in OPERATIONAL_KEYS}
+    recorded = {k: v for k, v in (info.get("config") or {}).items() if k not in OPERATIONAL_KEYS}
+    return path if same and recorded == learned else None
 
 
 def init_steps(out: Path) -> int:
@@ -717,6 +731,7 @@ def run_train_command(args: argparse.Namespace) -> int:
             resume=not args.no_resume,
             total_steps=args.steps,
             export_from=args.export_from,
+            processes=args.processes,
         )
     except ParallelError as exc:  # a worker's own traceback is above; rank 0's adds nothing
         print(f"crowdbench: error: {exc}", file=sys.stderr)
@@ -726,7 +741,7 @@ def run_train_command(args: argparse.Namespace) -> int:
 
 
 def main_train(argv: Sequence[str] | None = None) -> int:
-    """``crowdbench train CONFIG.yaml [--out DIR] [--steps N] [--no-resume] [--export-from S]``."""
+    """``crowdbench train CONFIG.yaml [--out DIR] [--steps N] [--processes P] [--no-resume]``."""
     from crowdbench.training.arguments import add_train_arguments
 
     parser = argparse.ArgumentParser(prog="crowdbench train", description=train.__doc__)
