@@ -1,7 +1,8 @@
 """Training throughput: PPO env-steps/s beside the network-only ceiling, for both model sizes.
 
-Run ``python bench/train.py`` (about two minutes on 2 cores). For each model size and env
-count it
+Run ``python bench/train.py`` (about four minutes on 2 cores). For each model size, env
+count and number of training processes (``--processes``, 1 and 2 by default, measured in turn:
+a config's ``processes``, :mod:`crowdbench.training.parallel`) it
 
 1. builds the real pipeline (``CrowdVecEnv`` + rsl-rl runner with ``CrowdPPO``, the PPO
    settings of docs/definitions.md §6: 30 steps per env, 5 epochs x 2 mini-batches), runs one
@@ -11,11 +12,11 @@ count it
    the same updates, on the recorded observations: **the network-only ceiling**;
 3. prints their ratio (the share of wall time the network gets; the targets on 2 cores are
    >= 0.75, and >= 2,000 env-steps/s for the ``cpu`` size), the same figures per second of
-   this process's CPU time (steadier than wall time on a machine that other jobs share; equal
-   to them on an idle machine with one torch thread), and where the env's wall time goes, in
-   microseconds per world-step: ``step_many`` (the crowd's planners and the worlds' steps),
-   episode restarts (generation and reset), the robots' observations (``observe_many``), the
-   tensors for rsl-rl.
+   the processes' CPU time (steadier than wall time on a machine that other jobs share; equal
+   to them on an idle machine with one torch thread in one process), and where the env's wall
+   time goes, in microseconds per world-step (of rank 0's worlds): ``step_many`` (the crowd's
+   planners and the worlds' steps), episode restarts (generation and reset), the robots'
+   observations (``observe_many``), the tensors for rsl-rl.
 
 The first line is the machine's own yardstick: one core's float32 matrix-product rate
 (GFLOP/s) on the shape of the ``cpu`` model's widest layer, the self-attention's input
@@ -32,6 +33,15 @@ and gave 1,800 (ceiling 2,575, ratio 0.73; single measurements 1,392-2,164). Whe
 ceiling is below about 2,200, then, 2,000 needs a ratio above 0.9: the network, not the env
 (18 % of the wall time), holds the figure; above it, the ratio decides (at a ceiling of 2,575,
 2,000 needs 0.78, which the 2026-12-24 machines measured and this one's noisier 0.73 did not).
+
+One process leaves the second core idle; two (``processes: 2``) each step half the worlds and
+average their gradients. On a machine of 63.0 GFLOP/s (2026-12-25, medians of ``--models cpu
+--repeats 5 --iterations 4``, the two counts in turn) one process gave 1,846 env-steps/s
+(ceiling 2,508, ratio 0.74) and two 2,085 (ceiling 2,562, ratio 0.81): x1.13, where a perfect
+split would give x2. Per CPU-second the two give 1,172 against 1,846: each process runs slower
+beside the other (the env's microseconds per world-step rise from 84 to 105), as two separate
+runs of 32 worlds did there (2,673 and 3,137 env-steps/s together, against 1,912 and 1,811 for
+one of 64), so the two vCPUs do not give two cores' worth.
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and

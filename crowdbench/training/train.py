@@ -272,14 +272,10 @@ def train(
     if not (resume and ckpt.exists()):
         (out / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
     stop_signal: list[int] = []
-    previous = _install_stop_handlers(stop_signal)
-    try:
-        if cfg.processes == 1:
-            runner, env, log = _session(cfg, out, resume, SOLO, stop_signal)
-        else:
-            runner, env, log = _parallel_session(cfg, out, resume, stop_signal)
-    finally:
-        _restore_handlers(previous)
+    if cfg.processes == 1:
+        runner, env, log = _session(cfg, out, resume, SOLO, stop_signal)
+    else:
+        runner, env, log = _parallel_session(cfg, out, resume, stop_signal)
     if stop_signal:
         print(
             f"stopped at iteration {runner.iterations_done}: run again to resume", file=sys.stderr
@@ -335,7 +331,8 @@ def _session(
     """Train this session of the run in ``out``: its runner, env and progress log (rank 0's).
 
     Every process of a data-parallel run calls it (``group``); rank 0 alone writes files and
-    prints. ``stop_signal`` gets the signal that stops the run (rank 0's handlers fill it).
+    prints. ``stop_signal`` gets the signal that stops the run: rank 0's handlers, installed
+    while it learns, fill it, and the other ranks take it from rank 0.
     """
     lead = group.lead
     ckpt = out / CHECKPOINT
@@ -395,7 +392,11 @@ def _session(
         return bool(stop_signal)
 
     runner.callbacks.append(on_iteration)
-    runner.learn(max(0, iterations - runner.iterations_done))
+    previous = _install_stop_handlers(stop_signal) if lead else {}
+    try:
+        runner.learn(max(0, iterations - runner.iterations_done))
+    finally:
+        _restore_handlers(previous)
     runner.save(ckpt)
     return runner, env, log
 
