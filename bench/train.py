@@ -64,7 +64,7 @@ from pathlib import Path
 
 import torch
 
-from crowdbench.training.parallel import SOLO, Group, Workers, gather, join_group, leave_group
+from crowdbench.training.parallel import SOLO, Group, Workers, gather, leave_group, start_worker
 from crowdbench.training.train import PPOConfig, TrainConfig, make_runner
 
 ITERATIONS = {"cpu": 3, "published": 1}
@@ -172,7 +172,7 @@ Setting = tuple[str, str, int, int, int, int, int]
 
 def _measure_rank(rank: int, size: int, store: Path, *setting: *Setting) -> None:
     """Rank ``rank`` of a data-parallel :func:`measure` (rank 0 reports the figures)."""
-    group = join_group(rank, size, store)
+    group = start_worker(rank, size, store)
     try:
         measure(*setting, group=group)
     finally:
@@ -186,7 +186,7 @@ def measure_processes(processes: int, setting: Setting) -> dict[str, float]:
     workers = Workers(_measure_rank, processes, setting)
     group = SOLO
     try:
-        group = join_group(0, processes, workers.store)
+        group = workers.join_group()
         figures = measure(*setting, group=group)
     except BaseException:
         workers.stop()

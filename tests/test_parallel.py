@@ -17,8 +17,8 @@ from crowdbench.training.parallel import (
     Workers,
     check_same_weights,
     check_split,
-    join_group,
     leave_group,
+    start_worker,
 )
 from crowdbench.training.vec_env import CrowdVecEnv
 
@@ -59,8 +59,17 @@ def test_a_worker_that_fails_is_named_with_its_exit_code():
     assert not workers.folder.exists()
 
 
+def test_rank_0_does_not_wait_for_a_worker_that_ended_before_it_joined():
+    workers = Workers(_fail, 2, (4,))
+    try:
+        with pytest.raises(ParallelError, match="rank 1 failed \\(exit code 4\\)"):
+            workers.join_group(timeout=60)  # not the group's 600 s
+    finally:
+        workers.stop()
+
+
 def _weights_of(rank: int, size: int, store, value: float) -> None:
-    group = join_group(rank, size, store)
+    group = start_worker(rank, size, store)
     try:
         layer = torch.nn.Linear(2, 2)
         torch.nn.init.constant_(layer.weight, value)
@@ -73,7 +82,7 @@ def _weights_of(rank: int, size: int, store, value: float) -> None:
 @pytest.mark.slow
 def test_ranks_whose_weights_drifted_apart_are_not_saved_as_one_run():
     workers = Workers(_weights_of, 2, (0.5,))  # rank 1's weights: 0.5; rank 0's: 0.25
-    group = join_group(0, 2, workers.store)
+    group = workers.join_group()
     try:
         layer = torch.nn.Linear(2, 2)
         torch.nn.init.constant_(layer.weight, 0.25)
@@ -142,3 +151,26 @@ def test_a_run_that_does_not_split_into_its_processes_stops_before_any_starts(tm
     assert main(["train", config, "--out", out, "--processes", "4"]) == 2
     assert "--processes: num_envs 4 / processes 4 = 1 worlds per process" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_advantages_are_normalised_over_every_process_rollout_not_each_its_own():
+    from crowdbench.training.rsl import normalised_across
+
+    generator = torch.Generator().manual_seed(3)
+    halves = [torch.randn(30, 8, 1, generator=generator) * s + m for s, m in ((1, 0), (4, 3))]
+    both = torch.cat(halves, dim=1)
+    expected = (both - both.mean()) / (both.std() + 1e-8)  # one process holding both
+
+    def other_half(sums: torch.Tensor, half: torch.Tensor) -> None:
+        flat = half.double()
+        sums += torch.stack([flat.sum(), flat.square().sum(), torch.tensor(float(half.numel()))])
+
+    got = [
+        normalised_across(halves[i], lambda sums, i=i: other_half(sums, halves[1 - i]))
+        for i in (0, 1)
+    ]
+    assert torch.allclose(torch.cat(got, dim=1), expected, atol=1e-5)
+    alone = normalised_across(halves[1], lambda sums: None)  # a group of one
+    assert torch.allclose(
+        alone, (halves[1] - halves[1].mean()) / (halves[1].std() + 1e-8), atol=1e-5
+    )

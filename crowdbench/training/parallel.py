@@ -24,11 +24,17 @@ What stays as in one process:
 * a signal to rank 0 stops every process after the same iteration.
 
 What differs: each rank ``r > 0`` samples its actions from its own torch seed
-(:func:`seed_rank`), and the losses in the progress log are rank 0's mini-batches'.
+(:func:`seed_rank`); the losses in the progress log are rank 0's mini-batches', and rsl-rl's
+console block and TensorBoard logs see rank 0's worlds alone (``progress.jsonl`` has them all).
+rsl-rl normalises the advantages over the rollout a process holds: here they are normalised
+over every process's (:meth:`crowdbench.training.rsl.CrowdPPO.compute_returns`), as one
+process would.
 
 Rank 0 is the process that ran ``crowdbench train``; it starts ranks 1 .. P-1 itself
-(:func:`start_workers`, ``multiprocessing``'s ``spawn``) and meets them through a file store in
-a temporary folder. A worker that fails ends the run with its error.
+(:class:`Workers`, ``multiprocessing``'s ``spawn``) and meets them through a file store in a
+temporary folder. A worker that fails ends the run with its error. The workers leave SIGINT
+and SIGTERM to rank 0, which stops them all after the same iteration (a Ctrl-C or a batch
+system's SIGTERM reaches every process), and end themselves if rank 0 disappears.
 """
 
 from __future__ import annotations
@@ -37,8 +43,12 @@ import dataclasses
 import datetime
 import hashlib
 import multiprocessing
+import os
 import shutil
+import signal
 import tempfile
+import threading
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -93,7 +103,12 @@ def check_split(num_envs: int, processes: int, mini_batches: int) -> None:
 
 
 def join_group(rank: int, size: int, store: Path) -> Group:
-    """Join the run's ``gloo`` process group through the file ``store``; this process's place."""
+    """Join the run's ``gloo`` process group through the file ``store``; this process's place.
+
+    Rank 0 calls :meth:`Workers.join_group`, which first waits for the workers to be ready.
+    """
+    if rank:
+        _ready_file(store, rank).touch()
     dist.init_process_group(
         "gloo",
         init_method=f"file://{store}",
@@ -102,6 +117,26 @@ def join_group(rank: int, size: int, store: Path) -> Group:
         timeout=datetime.timedelta(seconds=TIMEOUT_S),
     )
     return Group(rank, size)
+
+
+def start_worker(rank: int, size: int, store: Path) -> Group:
+    """Begin rank ``rank > 0`` of a run: leave the stop signals to rank 0, watch it, join."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def watch() -> None:  # rank 0 gone (killed): nothing is left to train for
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(70)
+
+    threading.Thread(target=watch, name="crowdbench-watch-rank-0", daemon=True).start()
+    return join_group(rank, size, store)
+
+
+def _ready_file(store: Path, rank: int) -> Path:
+    """The file a worker of rank ``rank`` touches when it is about to join the group."""
+    return store.with_name(f"ready.{rank}")
 
 
 def leave_group(group: Group) -> None:
@@ -196,6 +231,25 @@ class Workers:
         for process in self.processes:
             process.start()
 
+    def join_group(self, timeout: float = TIMEOUT_S) -> Group:
+        """Join the group as rank 0, once every worker is ready to.
+
+        Raises:
+            ParallelError: a worker ended first (it failed to start), or none was ready
+                within ``timeout`` seconds.
+        """
+        deadline = time.monotonic() + timeout
+        while not all(_ready_file(self.store, r).exists() for r in range(1, self.size)):
+            problem = self.failed()
+            if problem is None and any(not p.is_alive() for p in self.processes):
+                problem = "a training process ended before it joined the run"
+            if problem:
+                raise ParallelError(problem)
+            if time.monotonic() > deadline:
+                raise ParallelError(f"the training processes were not ready within {timeout:g} s")
+            time.sleep(0.05)
+        return join_group(0, self.size, self.store)
+
     def failed(self, wait: float = 0.0) -> str | None:
         """The first worker that ended with an error, as a phrase; ``None`` if none has.
 
@@ -217,10 +271,7 @@ class Workers:
         for process in self.processes:
             process.join(timeout)
         late = [p.name for p in self.processes if p.is_alive()]
-        for process in self.processes:
-            if process.is_alive():
-                process.terminate()
-        shutil.rmtree(self.folder, ignore_errors=True)
+        self._kill()
         problem = self.failed()
         if problem is None and late:
             problem = f"{', '.join(late)} did not end within {timeout:g} s"
@@ -229,8 +280,12 @@ class Workers:
 
     def stop(self) -> None:
         """End the workers now (rank 0 failed) and remove the store."""
+        self._kill()
+
+    def _kill(self) -> None:
+        """Kill the workers still running (they ignore SIGTERM) and remove the store."""
         for process in self.processes:
             if process.is_alive():
-                process.terminate()
+                process.kill()
             process.join(5)
         shutil.rmtree(self.folder, ignore_errors=True)

@@ -75,8 +75,30 @@ def _first_line(exc: BaseException, limit: int = 200) -> str:
     return (text[0] if text else type(exc).__name__)[:limit]
 
 
+def all_reduce_sum(tensor: torch.Tensor) -> None:
+    """Sum ``tensor`` in place over the processes of the run's group."""
+    torch.distributed.all_reduce(tensor, op=torch.distributed.ReduceOp.SUM)
+
+
+def normalised_across(values: torch.Tensor, reduce: Callable[[torch.Tensor], None]) -> torch.Tensor:
+    """``values`` less the mean, over the std (unbiased, + 1e-8), of every process's values.
+
+    ``reduce`` sums a tensor in place over the processes (:func:`all_reduce_sum`); the sums
+    are taken in float64, so that the mean and std are those of the values put together.
+    """
+    flat = values.double()
+    sums = torch.stack([flat.sum(), flat.square().sum(), torch.tensor(float(values.numel()))])
+    reduce(sums)
+    total, squares, n = sums.tolist()
+    mean = total / n
+    std = max((squares - total * mean) / max(n - 1.0, 1.0), 0.0) ** 0.5
+    return (values - mean) / (std + 1e-8)
+
+
 class CrowdPPO(PPO):
     """rsl-rl's PPO with keyword settings for the optimizer and a shared actor-critic trunk."""
+
+    normalize_advantage_per_mini_batch: bool  # rsl-rl's, set in its __init__
 
     def __init__(
         self,
@@ -100,6 +122,24 @@ class CrowdPPO(PPO):
             self.optimizer = resolve_optimizer(optimizer)(  # type: ignore[operator]
                 params, lr=self.learning_rate, **optimizer_cfg
             )
+
+    def compute_returns(self, obs: TensorDict) -> None:
+        """rsl-rl's returns and advantages; in several processes, normalised over all of them.
+
+        rsl-rl normalises the advantages by the mean and std of the rollout it holds, which in
+        a data-parallel run is one process's worlds: each process would shift and scale its
+        own differently, and the averaged gradient would not be one process's. Here the mean
+        and the (unbiased) std are those of every process's rollout together.
+        """
+        if not self.is_multi_gpu or self.normalize_advantage_per_mini_batch:
+            super().compute_returns(obs)
+            return
+        self.normalize_advantage_per_mini_batch = True  # the parent leaves them as they are
+        try:
+            super().compute_returns(obs)
+        finally:
+            self.normalize_advantage_per_mini_batch = False
+        self.storage.advantages = normalised_across(self.storage.advantages, all_reduce_sum)
 
     def update(self) -> dict[str, float]:
         """PPO's update, on :attr:`update_threads` torch threads where set.

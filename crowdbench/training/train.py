@@ -73,10 +73,10 @@ from crowdbench.training.parallel import (
     Workers,
     check_split,
     gather,
-    join_group,
     leave_group,
     seed_rank,
     share,
+    start_worker,
 )
 from crowdbench.training.rsl import CrowdRunner, read_checkpoint
 from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
@@ -292,13 +292,15 @@ def _parallel_session(
     workers = Workers(_rank_main, cfg.processes, (cfg, str(out), resume))
     group = SOLO
     try:
-        group = join_group(0, cfg.processes, workers.store)
+        group = workers.join_group()
         session = _session(cfg, out, resume, group, stop_signal)
     except BaseException as exc:
         # a worker that is gone drops its connections: give its end a moment to show
         problem = workers.failed(wait=5.0 if isinstance(exc, RuntimeError) else 0.0)
         workers.stop()
-        if problem and not isinstance(exc, KeyboardInterrupt):
+        if isinstance(exc, ParallelError | ConfigError | KeyboardInterrupt):
+            raise  # rank 0's own error says it all (the workers', the same)
+        if problem:
             raise ParallelError(
                 f"{problem}; its error, if it raised one, is printed above; the run resumes "
                 f"from its last checkpoint"
@@ -313,14 +315,17 @@ def _parallel_session(
 def _rank_main(rank: int, size: int, store: Path, cfg: TrainConfig, out: str, resume: bool) -> None:
     """Rank ``rank`` of a data-parallel run: :func:`_session`, writing nothing, printing none.
 
-    A Ctrl-C reaches every process of the terminal: this one ignores it and stops when rank 0
-    says (see :mod:`crowdbench.training.parallel`).
+    A Ctrl-C or SIGTERM reaches every process of the terminal or the job: this one ignores it
+    and stops when rank 0 says (see :mod:`crowdbench.training.parallel`). A config error is one
+    line, as rank 0's.
     """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    group = join_group(rank, size, store)
+    group = start_worker(rank, size, store)
     try:
         with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
             _session(cfg, Path(out), resume, group, [])
+    except ConfigError as exc:
+        print(f"crowdbench: rank {rank}: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     finally:
         leave_group(group)
 
@@ -352,7 +357,7 @@ def _session(
     snapshots_done = runner.env_steps // cfg.snapshot_steps if cfg.snapshot_steps else 0
 
     # rank 0's count: it wrote init_from.json (a warm start) just now
-    ppo, offset = to_dict(cfg.ppo), share(group, [init_steps(out)])[0]
+    ppo, offset = to_dict(cfg.ppo), share(group, [init_steps(out) if lead else 0])[0]
     fixed = cfg.ppo.schedule == "fixed"
     if fixed:
         set_learning_rate(runner, learning_rate_at(ppo, runner.env_steps + offset))
@@ -389,7 +394,8 @@ def _session(
         if cfg.snapshot_steps and r.env_steps // cfg.snapshot_steps > snapshots_done:
             snapshots_done = r.env_steps // cfg.snapshot_steps
             r.save(ckpt.with_name(f"step_{r.env_steps}.pt"))
-        return bool(stop_signal)
+        # what every rank was told: a signal after it stops the next iteration, in all
+        return bool(stop)
 
     runner.callbacks.append(on_iteration)
     previous = _install_stop_handlers(stop_signal) if lead else {}
