@@ -12,8 +12,10 @@ import subprocess
 import sys
 import types
 from pathlib import Path
+from typing import Any
 
 import pytest
+import yaml
 
 from crowdbench.scenario import Scenario, resolve_scenario
 
@@ -78,6 +80,23 @@ TINY_MODEL = dict(
     gru_output=8,
     head_hidden=8,
 )
+
+
+def tiny_training_config(folder: Path, file: str = "tiny.yaml", **changes: Any) -> str:
+    """A training config of the tiny model (4 envs, 2 iterations of 8 steps) in ``folder``."""
+    cfg = {
+        "name": "tiny_low",
+        "scenario": "low_density",
+        "model": TINY_MODEL,
+        "num_envs": 4,
+        "total_steps": 64,
+        "print_every": 0,
+        "ppo": {"num_steps_per_env": 8, "learning_rate": 1e-3},
+    }
+    cfg.update(changes)
+    path = folder / file
+    path.write_text(yaml.safe_dump(cfg))
+    return str(path)
 
 
 def with_humans(name: str, planner: str = "linear", **changes) -> Scenario:

@@ -7,8 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
-import yaml
-from conftest import TINY_MODEL as TINY
+from conftest import tiny_training_config
 
 from crowdbench.config import ConfigError
 from crowdbench.training.parallel import (
@@ -94,21 +93,8 @@ def test_ranks_whose_weights_drifted_apart_are_not_saved_as_one_run():
     workers.join(timeout=60)
 
 
-def _config(tmp_path, **changes) -> str:
-    cfg = {
-        "name": "tiny_low",
-        "scenario": "low_density",
-        "model": TINY,
-        "num_envs": 4,
-        "total_steps": 64,
-        "print_every": 0,
-        "processes": 2,
-        "ppo": {"num_steps_per_env": 8, "learning_rate": 1e-3},
-    }
-    cfg.update(changes)
-    path = tmp_path / f"tiny_{cfg['processes']}.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    return str(path)
+def _config(tmp_path, processes: int = 2, **changes) -> str:
+    return tiny_training_config(tmp_path, f"tiny_{processes}.yaml", processes=processes, **changes)
 
 
 @pytest.mark.slow

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 import yaml
-from conftest import TINY_MODEL as TINY
+from conftest import tiny_training_config as _tiny_config
 
 import crowdbench
 from crowdbench.config import ConfigError
@@ -145,22 +145,6 @@ def test_vecenv_logs_the_curvature_term_of_a_zig_zag():
     p = 1 - math.exp(-k1)
     assert float(logs[2]["Reward/curvature"][0]) == pytest.approx(-0.2 * p, abs=1e-4)
     assert float(logs[1]["Reward/curvature"][0]) == 0.0
-
-
-def _tiny_config(tmp_path, **changes) -> str:
-    cfg = {
-        "name": "tiny_low",
-        "scenario": "low_density",
-        "model": TINY,
-        "num_envs": 4,
-        "total_steps": 64,
-        "print_every": 0,
-        "ppo": {"num_steps_per_env": 8, "learning_rate": 1e-3},
-    }
-    cfg.update(changes)
-    path = tmp_path / "tiny.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    return str(path)
 
 
 def test_unknown_training_key_is_an_error(tmp_path):
