@@ -41,7 +41,9 @@ average their gradients. On a machine of 63.0 GFLOP/s (2026-12-25, medians of ``
 split would give x2. Per CPU-second the two give 1,172 against 1,846: each process runs slower
 beside the other (the env's microseconds per world-step rise from 84 to 105), as two separate
 runs of 32 worlds did there (2,673 and 3,137 env-steps/s together, against 1,912 and 1,811 for
-one of 64), so the two vCPUs do not give two cores' worth. At the shipped configs' 16 worlds
+one of 64), so the two vCPUs do not give two cores' worth. The same command 2 hours
+later (the machine read 83.7 GFLOP/s just after) gave 1,976 (ratio 0.82) and 2,578 (ratio 0.75):
+x1.30, single measurements 1,854-2,197 and 2,494-2,862. At the shipped configs' 16 worlds
 (``--envs 16 --repeats 3 --iterations 8``, the same hour) one process gave 963 and two 1,113
 (x1.16; ratio 0.73 and 0.82).
 
