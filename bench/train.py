@@ -44,8 +44,8 @@ runs of 32 worlds did there (2,673 and 3,137 env-steps/s together, against 1,912
 one of 64), so the two vCPUs do not give two cores' worth. The same command 2 hours
 later (the machine read 83.7 GFLOP/s just after) gave 1,976 (ratio 0.82) and 2,578 (ratio 0.75):
 x1.30, single measurements 1,854-2,197 and 2,494-2,862. At the shipped configs' 16 worlds
-(``--envs 16 --repeats 3 --iterations 8``, the same hour) one process gave 963 and two 1,113
-(x1.16; ratio 0.73 and 0.82).
+(``--envs 16 --repeats 3 --iterations 8``, an hour after the first) one process gave 963 and
+two 1,113 (x1.16; ratio 0.73 and 0.82).
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and
