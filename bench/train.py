@@ -68,7 +68,7 @@ from pathlib import Path
 
 import torch
 
-from crowdbench.training.parallel import SOLO, Group, Workers, gather, leave_group, start_worker
+from crowdbench.training.parallel import SOLO, Group, gather, ranks, worker
 from crowdbench.training.train import PPOConfig, TrainConfig, make_runner
 
 ITERATIONS = {"cpu": 3, "published": 1}
@@ -176,29 +176,16 @@ Setting = tuple[str, str, int, int, int, int, int]
 
 def _measure_rank(rank: int, size: int, store: Path, *setting: *Setting) -> None:
     """Rank ``rank`` of a data-parallel :func:`measure` (rank 0 reports the figures)."""
-    group = start_worker(rank, size, store)
-    try:
+    with worker(rank, size, store) as group:
         measure(*setting, group=group)
-    finally:
-        leave_group(group)
 
 
 def measure_processes(processes: int, setting: Setting) -> dict[str, float]:
     """:func:`measure` in ``processes`` processes (``processes: P`` of a training config)."""
     if processes == 1:
         return measure(*setting)
-    workers = Workers(_measure_rank, processes, setting)
-    group = SOLO
-    try:
-        group = workers.join_group()
-        figures = measure(*setting, group=group)
-    except BaseException:
-        workers.stop()
-        raise
-    finally:
-        leave_group(group)
-    workers.join()
-    return figures
+    with ranks(_measure_rank, processes, setting) as group:
+        return measure(*setting, group=group)
 
 
 def profile_env(scenario: str, num_envs: int, steps: int = 60) -> str:

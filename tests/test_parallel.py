@@ -17,7 +17,7 @@ from crowdbench.training.parallel import (
     check_same_weights,
     check_split,
     leave_group,
-    start_worker,
+    worker,
 )
 from crowdbench.training.vec_env import CrowdVecEnv
 
@@ -68,14 +68,11 @@ def test_rank_0_does_not_wait_for_a_worker_that_ended_before_it_joined():
 
 
 def _weights_of(rank: int, size: int, store, value: float) -> None:
-    group = start_worker(rank, size, store)
-    try:
+    with worker(rank, size, store) as group:
         layer = torch.nn.Linear(2, 2)
         torch.nn.init.constant_(layer.weight, value)
         torch.nn.init.constant_(layer.bias, 0.0)
         check_same_weights(group, [layer])
-    finally:
-        leave_group(group)
 
 
 @pytest.mark.slow

@@ -39,6 +39,7 @@ system's SIGTERM reaches every process), and end themselves if rank 0 disappears
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import hashlib
@@ -49,7 +50,7 @@ import signal
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -94,6 +95,11 @@ def check_split(num_envs: int, processes: int, mini_batches: int) -> None:
             f"num_envs {num_envs} is not a multiple of processes {processes} "
             "(each process steps as many worlds)"
         )
+    if processes == 1 and num_envs % mini_batches:
+        raise ConfigError(
+            f"num_envs {num_envs} is not a multiple of ppo.num_mini_batches {mini_batches} "
+            "(recurrent mini-batches split the envs)"
+        )
     if (num_envs // processes) % mini_batches:
         raise ConfigError(
             f"num_envs {num_envs} / processes {processes} = {num_envs // processes} worlds per "
@@ -117,6 +123,44 @@ def join_group(rank: int, size: int, store: Path) -> Group:
         timeout=datetime.timedelta(seconds=TIMEOUT_S),
     )
     return Group(rank, size)
+
+
+@contextlib.contextmanager
+def ranks(target: Callable[..., None], size: int, args: tuple[Any, ...]) -> Iterator[Group]:
+    """Rank 0's part of a run of ``size`` processes: the group, the others running ``target``.
+
+    ``target(rank, size, store, *args)`` runs in each worker (it enters :func:`worker`). On
+    leaving, rank 0 leaves the group and waits for the workers; on an error it stops them, and
+    an error that comes of a worker's failure says which worker failed.
+    """
+    workers = Workers(target, size, args)
+    group = SOLO
+    try:
+        group = workers.join_group()
+        yield group
+    except BaseException as exc:
+        # a worker that is gone drops its connections: give its end a moment to show
+        problem = workers.failed(wait=5.0 if isinstance(exc, RuntimeError) else 0.0)
+        workers.stop()
+        if isinstance(exc, ParallelError | ConfigError | KeyboardInterrupt) or not problem:
+            raise  # rank 0's own error says it all (the workers', the same)
+        raise ParallelError(
+            f"{problem}; its error, if it raised one, is printed above; the run resumes "
+            "from its last checkpoint"
+        ) from exc
+    finally:
+        leave_group(group)
+    workers.join()
+
+
+@contextlib.contextmanager
+def worker(rank: int, size: int, store: Path) -> Iterator[Group]:
+    """Rank ``rank > 0``'s part of a run: its place in the group, left on the way out."""
+    group = start_worker(rank, size, store)
+    try:
+        yield group
+    finally:
+        leave_group(group)
 
 
 def start_worker(rank: int, size: int, store: Path) -> Group:

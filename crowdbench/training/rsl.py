@@ -131,15 +131,10 @@ class CrowdPPO(PPO):
         own differently, and the averaged gradient would not be one process's. Here the mean
         and the (unbiased) std are those of every process's rollout together.
         """
-        if not self.is_multi_gpu or self.normalize_advantage_per_mini_batch:
-            super().compute_returns(obs)
-            return
-        self.normalize_advantage_per_mini_batch = True  # the parent leaves them as they are
-        try:
-            super().compute_returns(obs)
-        finally:
-            self.normalize_advantage_per_mini_batch = False
-        self.storage.advantages = normalised_across(self.storage.advantages, all_reduce_sum)
+        super().compute_returns(obs)
+        if self.is_multi_gpu and not self.normalize_advantage_per_mini_batch:
+            st = self.storage  # the advantages before the parent normalised them, then ours
+            st.advantages = normalised_across(st.returns - st.values, all_reduce_sum)
 
     def update(self) -> dict[str, float]:
         """PPO's update, on :attr:`update_threads` torch threads where set.

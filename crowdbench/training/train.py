@@ -70,13 +70,12 @@ from crowdbench.training.parallel import (
     SOLO,
     Group,
     ParallelError,
-    Workers,
     check_split,
     gather,
-    leave_group,
+    ranks,
     seed_rank,
     share,
-    start_worker,
+    worker,
 )
 from crowdbench.training.rsl import CrowdRunner, read_checkpoint
 from crowdbench.training.vec_env import OUTCOMES, CrowdVecEnv, EpisodeStats
@@ -95,11 +94,6 @@ def make_runner(
         torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)
     learner: Learner = learner_of(cfg.planner)
-    if cfg.num_envs % cfg.ppo.num_mini_batches:
-        raise ConfigError(
-            f"num_envs {cfg.num_envs} is not a multiple of ppo.num_mini_batches "
-            f"{cfg.ppo.num_mini_batches} (recurrent mini-batches split the envs)"
-        )
     check_split(cfg.num_envs, group.size, cfg.ppo.num_mini_batches)
     first, count = group.worlds(cfg.num_envs)
     env = CrowdVecEnv(
@@ -289,27 +283,8 @@ def _parallel_session(
     cfg: TrainConfig, out: Path, resume: bool, stop_signal: list[int]
 ) -> tuple[CrowdRunner, CrowdVecEnv, ProgressLog | None]:
     """:func:`_session` as rank 0 of ``cfg.processes``, the other ranks started and joined."""
-    workers = Workers(_rank_main, cfg.processes, (cfg, str(out), resume))
-    group = SOLO
-    try:
-        group = workers.join_group()
-        session = _session(cfg, out, resume, group, stop_signal)
-    except BaseException as exc:
-        # a worker that is gone drops its connections: give its end a moment to show
-        problem = workers.failed(wait=5.0 if isinstance(exc, RuntimeError) else 0.0)
-        workers.stop()
-        if isinstance(exc, ParallelError | ConfigError | KeyboardInterrupt):
-            raise  # rank 0's own error says it all (the workers', the same)
-        if problem:
-            raise ParallelError(
-                f"{problem}; its error, if it raised one, is printed above; the run resumes "
-                f"from its last checkpoint"
-            ) from exc
-        raise
-    finally:
-        leave_group(group)
-    workers.join()
-    return session
+    with ranks(_rank_main, cfg.processes, (cfg, str(out), resume)) as group:
+        return _session(cfg, out, resume, group, stop_signal)
 
 
 def _rank_main(rank: int, size: int, store: Path, cfg: TrainConfig, out: str, resume: bool) -> None:
@@ -319,15 +294,16 @@ def _rank_main(rank: int, size: int, store: Path, cfg: TrainConfig, out: str, re
     and stops when rank 0 says (see :mod:`crowdbench.training.parallel`). A config error is one
     line, as rank 0's.
     """
-    group = start_worker(rank, size, store)
     try:
-        with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
+        with (
+            worker(rank, size, store) as group,
+            open(os.devnull, "w") as quiet,
+            contextlib.redirect_stdout(quiet),
+        ):
             _session(cfg, Path(out), resume, group, [])
     except ConfigError as exc:
         print(f"crowdbench: rank {rank}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
-    finally:
-        leave_group(group)
 
 
 def _session(
@@ -376,11 +352,10 @@ def _session(
 
     def on_iteration(r: CrowdRunner, stats: dict[str, Any]) -> bool:
         nonlocal last_save, snapshots_done
-        episodes, terms = gather(group, env.pop_episodes()), gather(group, env.pop_reward_terms())
-        if log is not None and episodes is not None and terms is not None:
-            log.write(
-                r, stats, [e for part in episodes for e in part], mean_terms(terms), cfg.num_envs
-            )
+        parts = gather(group, (env.pop_episodes(), env.pop_reward_terms()))
+        if log is not None and parts is not None:
+            episodes = [e for done, _ in parts for e in done]
+            log.write(r, stats, episodes, mean_terms([terms for _, terms in parts]), cfg.num_envs)
         hold_actor(r)
         if fixed:  # the next one's; an adaptive schedule sets its own in each update
             set_learning_rate(r, learning_rate_at(ppo, r.env_steps + offset))
