@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -65,6 +69,50 @@ def test_rank_0_does_not_wait_for_a_worker_that_ended_before_it_joined():
             workers.join_group(timeout=60)  # not the group's 600 s
     finally:
         workers.stop()
+
+
+def _join(rank: int, size: int, store) -> None:
+    with worker(rank, size, store):
+        pass
+
+
+_KILLED_RANK_0 = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+from test_parallel import _join
+from crowdbench.training.parallel import Workers
+if __name__ == "__main__":
+    workers = Workers(_join, 2, ())
+    print(workers.folder, workers.processes[0].pid, flush=True)
+    time.sleep(300)
+"""
+
+
+def _ended(pid: int) -> bool:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+    return "\tZ" in status  # a zombie: ended, not yet reaped by its new parent
+
+
+def test_workers_end_and_remove_the_store_when_rank_0_is_killed(tmp_path):
+    script = tmp_path / "rank0.py"
+    script.write_text(_KILLED_RANK_0)
+    rank0 = subprocess.Popen(
+        [sys.executable, str(script), str(Path(__file__).parent)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    folder, pid = rank0.stdout.readline().split()
+    assert Path(folder).exists()
+    rank0.kill()  # SIGKILL: rank 0 cleans nothing up
+    rank0.wait()
+    deadline = time.monotonic() + 30
+    while (Path(folder).exists() or not _ended(int(pid))) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _ended(int(pid)), "the worker outlived rank 0"
+    assert not Path(folder).exists(), "the killed run's store was left behind"
 
 
 def _weights_of(rank: int, size: int, store, value: float) -> None:
@@ -157,3 +205,59 @@ def test_advantages_are_normalised_over_every_process_rollout_not_each_its_own()
     assert torch.allclose(
         alone, (halves[1] - halves[1].mean()) / (halves[1].std() + 1e-8), atol=1e-5
     )
+
+
+def test_a_workers_tally_buffers_its_episodes_as_rsl_rls_logger_does():
+    from rsl_rl.utils.logger import Logger
+
+    from crowdbench.training.rsl import EpisodeTally
+
+    logger = Logger(None, {"algorithm": {}}, {}, 3, False, 1, 0, "cpu")
+    logger.writer = object()  # rsl-rl buffers only where it writes
+    tally = EpisodeTally(3)
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        rewards = torch.tensor(rng.normal(size=3), dtype=torch.float32)
+        dones = torch.tensor(rng.random(3) < 0.2).long()
+        extras = {"log": {"Reward/goal": rewards.clone()}}
+        logger.process_env_step(rewards, dones, extras)
+        tally.add(rewards, dones, extras)
+    returns, lengths, steps = tally.pop()
+    assert returns == list(logger.rewbuffer) and lengths == list(logger.lenbuffer)
+    assert len(returns) > 3  # episodes ended, some in several worlds at once
+    assert steps == logger.ep_extras
+    assert tally.pop() == ([], [], [])
+
+
+def _tally_of(rank: int, size: int, store) -> None:
+    from crowdbench.training.rsl import EpisodeTally, log_every_rank
+
+    with worker(rank, size, store) as group:
+        tally = EpisodeTally(2)
+        reward = {"log": {"Reward/goal": torch.tensor([0.5, 0.5])}}
+        tally.add(torch.tensor([1.0, 2.0]), torch.tensor([0, 0]), reward)
+        tally.add(torch.tensor([3.0, 4.0]), torch.tensor([1, 0]), reward)  # world 0: 4 in 2 steps
+        log_every_rank(group, None, tally)
+
+
+@pytest.mark.slow
+def test_rank_0s_console_and_tensorboard_logs_hold_every_ranks_episodes():
+    from collections import deque
+    from types import SimpleNamespace
+
+    from crowdbench.training.rsl import log_every_rank
+
+    workers = Workers(_tally_of, 2, ())
+    group = workers.join_group()
+    try:
+        own = {"Reward/goal": torch.tensor([0.1])}
+        logger = SimpleNamespace(
+            writer=object(), rewbuffer=deque([7.0]), lenbuffer=deque([9.0]), ep_extras=[own]
+        )
+        log_every_rank(group, logger, None)
+    finally:
+        leave_group(group)
+    workers.join(timeout=60)
+    assert list(logger.rewbuffer) == [7.0, 4.0] and list(logger.lenbuffer) == [9.0, 2.0]
+    assert len(logger.ep_extras) == 3 and logger.ep_extras[0] is own
+    assert torch.equal(logger.ep_extras[2]["Reward/goal"], torch.tensor([0.5, 0.5]))

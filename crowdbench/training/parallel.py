@@ -24,8 +24,9 @@ What stays as in one process:
 * a signal to rank 0 stops every process after the same iteration.
 
 What differs: each rank ``r > 0`` samples its actions from its own torch seed
-(:func:`seed_rank`); the losses in the progress log are rank 0's mini-batches', and rsl-rl's
-console block and TensorBoard logs see rank 0's worlds alone (``progress.jsonl`` has them all).
+(:func:`seed_rank`), and the losses in the progress log, rsl-rl's console block and its
+TensorBoard logs are rank 0's mini-batches'. Their episodes and reward terms are every rank's
+(:func:`crowdbench.training.rsl.log_every_rank`).
 rsl-rl normalises the advantages over the rollout a process holds: here they are normalised
 over every process's (:meth:`crowdbench.training.rsl.CrowdPPO.compute_returns`), as one
 process would.
@@ -34,7 +35,8 @@ Rank 0 is the process that ran ``crowdbench train``; it starts ranks 1 .. P-1 it
 (:class:`Workers`, ``multiprocessing``'s ``spawn``) and meets them through a file store in a
 temporary folder. A worker that fails ends the run with its error. The workers leave SIGINT
 and SIGTERM to rank 0, which stops them all after the same iteration (a Ctrl-C or a batch
-system's SIGTERM reaches every process), and end themselves if rank 0 disappears.
+system's SIGTERM reaches every process), and end themselves if rank 0 disappears (removing
+the temporary folder, which rank 0 removes when it ends by itself).
 """
 
 from __future__ import annotations
@@ -167,11 +169,21 @@ def start_worker(rank: int, size: int, store: Path) -> Group:
     """Begin rank ``rank > 0`` of a run: leave the stop signals to rank 0, watch it, join."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    parent = os.getppid()
+    parent = multiprocessing.parent_process()  # rank 0, even if it died while this one started
 
     def watch() -> None:  # rank 0 gone (killed): nothing is left to train for
-        while os.getppid() == parent:
-            time.sleep(1.0)
+        if parent is None:  # not started by Workers: watch the process that started this one
+            first = os.getppid()
+            while os.getppid() == first:
+                time.sleep(1.0)
+        else:
+            parent.join()
+        # rank 0 can no longer remove the store; this process may be writing into it still
+        for _ in range(50):
+            shutil.rmtree(store.parent, ignore_errors=True)
+            if not store.parent.exists():
+                break
+            time.sleep(0.02)
         os._exit(70)
 
     threading.Thread(target=watch, name="crowdbench-watch-rank-0", daemon=True).start()

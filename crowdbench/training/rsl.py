@@ -13,7 +13,10 @@ them by ``class_name``, as rsl-rl's configs do); this module knows none of them.
   :meth:`CrowdRunner.learn` copies the body of ``OnPolicyRunner.learn`` (rsl-rl 5.5.1), which
   has no hook between iterations: it adds the callbacks (progress log, checkpoints, snapshots,
   stop on a signal), counts steps and wall time across sessions, and prints rsl-rl's console
-  block only every ``print_every`` iterations.
+  block only every ``print_every`` iterations. In several processes, rsl-rl logs rank 0's
+  worlds alone: every rank's finished episodes and reward terms are added to rank 0's logger
+  first (:class:`EpisodeTally`, :func:`log_every_rank`), so that the console block and the
+  TensorBoard logs are the whole run's.
 
 Deviation kept from rsl-rl: gradients are clipped to ``max_grad_norm`` over the actor's
 parameters (trunk included) and over the critic head's apart, where CrowdNav++ clips all
@@ -45,7 +48,7 @@ from rsl_rl.utils import (
 from tensordict import TensorDict
 
 from crowdbench.config import ConfigError
-from crowdbench.training.parallel import SOLO, Group, check_same_weights, env_state
+from crowdbench.training.parallel import SOLO, Group, check_same_weights, env_state, gather
 
 CHECKPOINT_KEYS = ("iter", "actor_state_dict", "critic_state_dict")  # what :meth:`save` writes
 
@@ -188,6 +191,57 @@ IterationCallback = Callable[["CrowdRunner", dict[str, Any]], bool]
 """Called after every iteration with its statistics; returning ``True`` stops the run."""
 
 
+class EpisodeTally:
+    """A process's finished episodes and reward terms, as rsl-rl's ``Logger`` buffers them.
+
+    rsl-rl's ``Logger.process_env_step`` buffers them only in the process that writes the logs
+    (rank 0); ranks ``r > 0`` of a data-parallel run keep theirs here, for rank 0's logger.
+    """
+
+    def __init__(self, num_envs: int) -> None:
+        self.running_return = torch.zeros(num_envs)
+        self.running_length = torch.zeros(num_envs)
+        self.returns: list[float] = []
+        self.lengths: list[float] = []
+        self.extras: list[dict] = []
+
+    def add(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
+        """One env step, as ``Logger.process_env_step`` takes it."""
+        if "episode" in extras:
+            self.extras.append(extras["episode"])
+        elif "log" in extras:
+            self.extras.append(extras["log"])
+        self.running_return += rewards.cpu()
+        self.running_length += 1
+        done = dones.cpu() > 0
+        self.returns.extend(self.running_return[done].tolist())
+        self.lengths.extend(self.running_length[done].tolist())
+        self.running_return[done] = 0
+        self.running_length[done] = 0
+
+    def pop(self) -> tuple[list[float], list[float], list[dict]]:
+        """The episodes' returns and lengths and the steps' extras since the last pop."""
+        out = self.returns, self.lengths, self.extras
+        self.returns, self.lengths, self.extras = [], [], []
+        return out
+
+
+def log_every_rank(group: Group, logger: Any, tally: EpisodeTally | None) -> None:
+    """Add ranks ``1 .. P-1``'s tallies to rank 0's rsl-rl ``logger`` (collective).
+
+    ``tally``: this rank's (``None`` at rank 0, whose logger buffers its own). Rank 0's logger
+    then averages every rank's episodes and reward terms, in rank order.
+    """
+    parts = gather(group, tally.pop() if tally is not None else None)
+    if parts is None or logger.writer is None:  # a worker, or a run that writes no logs
+        return
+    for part in parts[1:]:
+        returns, lengths, extras = part
+        logger.rewbuffer.extend(returns)
+        logger.lenbuffer.extend(lengths)
+        logger.ep_extras.extend(extras)
+
+
 class CrowdRunner(OnPolicyRunner):
     """rsl-rl's on-policy loop with per-iteration callbacks and resumable, atomic checkpoints.
 
@@ -253,6 +307,8 @@ class CrowdRunner(OnPolicyRunner):
         self.logger.tot_timesteps = self.env_steps
         self.logger.tot_time = self.wall_time
         total_it = start_it + num_learning_iterations
+        workers_tally = self.is_distributed and not self.group.lead
+        tally = EpisodeTally(self.env.num_envs) if workers_tally else None
         for it in range(start_it, total_it):
             start = time.time()
             with torch.inference_mode():
@@ -265,6 +321,8 @@ class CrowdRunner(OnPolicyRunner):
                     rewards, dones = rewards.to(self.device), dones.to(self.device)
                     self.alg.process_env_step(obs, rewards, dones, extras)
                     self.logger.process_env_step(rewards, dones, extras, None)
+                    if tally is not None:
+                        tally.add(rewards, dones, extras)
                 collect_time = time.time() - start
                 start = time.time()
                 self.alg.compute_returns(obs)
@@ -274,6 +332,8 @@ class CrowdRunner(OnPolicyRunner):
             self.iterations_done = it + 1
             self.env_steps += steps_per_env * self.env.num_envs * self.group.size
             self.wall_time += collect_time + learn_time
+            if self.is_distributed:
+                log_every_rank(self.group, self.logger, tally)
             quiet = not self.print_every or (it + 1) % self.print_every
             with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
                 self.logger.log(
