@@ -3,11 +3,12 @@
 ``pyproject.toml``'s ``[tool.setuptools.cmdclass]`` names them.
 
 ``build_py`` empties the build folder, so that no file of an earlier build ships, and writes
-``crowdbench/_build_commit.txt`` into it: when it builds from an unpacked sdist, the file the
-sdist carries; otherwise the commit of crowdbench's checkout (``+dirty`` for uncommitted
-changes to what makes results). ``sdist`` writes that file into the sdist's tree. A build from
-neither writes nothing, and such a wheel's results say ``commit: unknown``. An editable install
-reads git itself and gets nothing written.
+``crowdbench/_build_commit.txt`` into it: when it builds from an unpacked sdist, the commit the
+sdist carries (``+dirty`` if what makes results was edited since: the digests ``sdist`` wrote
+into ``_build_sources.json`` no longer match); otherwise the commit of crowdbench's checkout
+(``+dirty`` for uncommitted changes to what makes results). ``sdist`` writes both files into
+the sdist's tree. A build from neither writes nothing, and such a wheel's results say
+``commit: unknown``. An editable install reads git itself and gets nothing written.
 
 The commit is read by ``crowdbench/provenance.py``'s own functions, loaded by their path: the
 build environment has neither crowdbench nor its dependencies to import.
@@ -16,6 +17,7 @@ build environment has neither crowdbench nor its dependencies to import.
 from __future__ import annotations
 
 import importlib.util
+import json
 import shutil
 from pathlib import Path
 from types import ModuleType
@@ -41,12 +43,12 @@ PROVENANCE = _provenance()
 
 
 def _commit() -> str | None:
-    """The commit an sdist carries, else the checkout's, else None.
+    """The commit an sdist carries (``+dirty`` if edited), else the checkout's, else None.
 
     An sdist's is crowdbench's own, wherever it was unpacked and whatever repository it was
     committed to.
     """
-    return PROVENANCE.built_commit(ROOT / "crowdbench") or PROVENANCE.checkout_commit(ROOT)
+    return PROVENANCE.sdist_commit(ROOT) or PROVENANCE.checkout_commit(ROOT)
 
 
 def _write(folder: Path, commit: str) -> None:
@@ -73,10 +75,13 @@ class BuildPy(build_py):
 
 
 class SDist(sdist):
-    """``sdist`` that writes the checkout's commit into the sdist's tree."""
+    """``sdist`` that writes the checkout's commit and its sources' digests into its tree."""
 
     def make_release_tree(self, base_dir: str, files: list[str]) -> None:  # noqa: D102
         super().make_release_tree(base_dir, files)
         commit = _commit()
         if commit is not None:
             _write(Path(base_dir), commit)
+            digests = PROVENANCE.source_digests(Path(base_dir))
+            target = Path(base_dir) / PROVENANCE.BUILD_SOURCES_FILE
+            target.write_text(json.dumps(digests, indent=0, sort_keys=True) + "\n")

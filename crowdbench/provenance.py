@@ -7,7 +7,10 @@ that a leaderboard can refuse results of different code (``crowdbench leaderboar
 The commit comes from git where crowdbench runs from its own checkout, and from the file
 :data:`BUILD_COMMIT_FILE` where it runs from a wheel: ``build_hooks.py`` (the build's
 ``build_py`` and ``sdist`` commands) writes the checkout's commit there when the wheel or the
-sdist is built, so that results made with an installed wheel say which code made them.
+sdist is built, so that results made with an installed wheel say which code made them. An
+sdist has no git to show edits made after it was unpacked, so it also carries the digests of
+its result sources (:data:`BUILD_SOURCES_FILE`), and a wheel built from an edited one records
+its commit with ``+dirty`` (:func:`sdist_commit`).
 
 This module imports nothing of crowdbench at load time: the build loads it by its path, in a
 build environment that has neither crowdbench nor its dependencies.
@@ -15,6 +18,8 @@ build environment that has neither crowdbench nor its dependencies.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 import subprocess
 from pathlib import Path
@@ -23,6 +28,8 @@ from pathlib import Path
 RESULT_SOURCES = ("crowdbench", "planners", "scenarios", "pyproject.toml")
 # written into the built package, beside this module: one line, the commit it was built from
 BUILD_COMMIT_FILE = "_build_commit.txt"
+# written at the top of an sdist's tree: the SHA-256 of each file of RESULT_SOURCES in it
+BUILD_SOURCES_FILE = "_build_sources.json"
 UNKNOWN = "unknown"
 
 
@@ -85,6 +92,44 @@ def built_commit(package: Path) -> str | None:
     except OSError:
         return None
     return commit or None
+
+
+def sdist_commit(root: Path) -> str | None:
+    """The commit an unpacked sdist at ``root`` carries, ``+dirty`` if its sources were edited.
+
+    Edited: a file of :data:`RESULT_SOURCES` changed, added or removed since the sdist was
+    made (:data:`BUILD_SOURCES_FILE`). An sdist made before the digests were written carries
+    none, and its commit is taken as it is. None where ``root`` is no unpacked sdist.
+    """
+    commit = built_commit(root / "crowdbench")
+    if commit is None:
+        return None
+    try:
+        recorded = json.loads((root / BUILD_SOURCES_FILE).read_text())
+    except (OSError, ValueError):
+        return commit
+    if recorded != source_digests(root) and not commit.endswith("+dirty"):
+        commit += "+dirty"
+    return commit
+
+
+def source_digests(root: Path) -> dict[str, str]:
+    """The SHA-256 of every file of :data:`RESULT_SOURCES` under ``root``, by its POSIX path.
+
+    Bytecode and the build's own files (:data:`BUILD_COMMIT_FILE`) are left out.
+    """
+    digests = {}
+    for name in RESULT_SOURCES:
+        top = root / name
+        for path in [top] if top.is_file() else sorted(top.rglob("*")):
+            if not path.is_file() or "__pycache__" in path.parts or path.suffix == ".pyc":
+                continue
+            if path.name in (BUILD_COMMIT_FILE, BUILD_SOURCES_FILE):
+                continue
+            digests[path.relative_to(root).as_posix()] = hashlib.sha256(
+                path.read_bytes()
+            ).hexdigest()
+    return digests
 
 
 def _git(root: Path, *args: str) -> str | None:

@@ -288,6 +288,12 @@ def test_a_wheel_built_from_the_sdist_carries_the_commit(source, wheel, tmp_path
     found = _build_wheel(unpacked, tmp_path / "dist")
     assert zipfile.ZipFile(found).read("crowdbench/_build_commit.txt").decode() == commit + "\n"
     assert sorted(zipfile.ZipFile(found).namelist()) == sorted(zipfile.ZipFile(wheel).namelist())
+    # no git in an sdist shows an edit made after unpacking it: the digests it carries do
+    with (unpacked / "scenarios" / "low_density.yaml").open("a") as suite:
+        suite.write("# edited\n")
+    edited = _build_wheel(unpacked, tmp_path / "dist_edited")
+    recorded = zipfile.ZipFile(edited).read("crowdbench/_build_commit.txt").decode()
+    assert recorded == commit.removesuffix("+dirty") + "+dirty\n"
 
 
 @pytest.mark.slow
