@@ -250,6 +250,8 @@ class CrowdRunner(OnPolicyRunner):
         env_steps: environment steps collected over every session.
         wall_time: training wall time over every session (s).
         print_every: print rsl-rl's console block every this many iterations (0: never).
+        tally: a worker's episodes for rank 0's logger (:func:`log_every_rank`); ``None`` at
+            rank 0 and alone.
     """
 
     def __init__(
@@ -270,6 +272,9 @@ class CrowdRunner(OnPolicyRunner):
         self.wall_time = 0.0
         self.print_every = print_every
         self._writer_ready = False
+        # a worker's episodes for rank 0's rsl-rl logger, running on across calls of learn
+        worker = self.is_distributed and not group.lead
+        self.tally = EpisodeTally(env.num_envs) if worker else None
 
     def _configure_multi_gpu(self) -> None:
         """rsl-rl's multi-GPU settings from :attr:`group`, on CPU (rsl-rl's own asks CUDA).
@@ -307,8 +312,6 @@ class CrowdRunner(OnPolicyRunner):
         self.logger.tot_timesteps = self.env_steps
         self.logger.tot_time = self.wall_time
         total_it = start_it + num_learning_iterations
-        workers_tally = self.is_distributed and not self.group.lead
-        tally = EpisodeTally(self.env.num_envs) if workers_tally else None
         for it in range(start_it, total_it):
             start = time.time()
             with torch.inference_mode():
@@ -321,8 +324,8 @@ class CrowdRunner(OnPolicyRunner):
                     rewards, dones = rewards.to(self.device), dones.to(self.device)
                     self.alg.process_env_step(obs, rewards, dones, extras)
                     self.logger.process_env_step(rewards, dones, extras, None)
-                    if tally is not None:
-                        tally.add(rewards, dones, extras)
+                    if self.tally is not None:
+                        self.tally.add(rewards, dones, extras)
                 collect_time = time.time() - start
                 start = time.time()
                 self.alg.compute_returns(obs)
@@ -333,7 +336,7 @@ class CrowdRunner(OnPolicyRunner):
             self.env_steps += steps_per_env * self.env.num_envs * self.group.size
             self.wall_time += collect_time + learn_time
             if self.is_distributed:
-                log_every_rank(self.group, self.logger, tally)
+                log_every_rank(self.group, self.logger, self.tally)
             quiet = not self.print_every or (it + 1) % self.print_every
             with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
                 self.logger.log(
