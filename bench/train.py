@@ -45,7 +45,10 @@ one of 64), so the two vCPUs do not give two cores' worth. The same command 2 ho
 later (the machine read 83.7 GFLOP/s just after) gave 1,976 (ratio 0.82) and 2,578 (ratio 0.75):
 x1.30, single measurements 1,854-2,197 and 2,494-2,862. At the shipped configs' 16 worlds
 (``--envs 16 --repeats 3 --iterations 8``, an hour after the first) one process gave 963 and
-two 1,113 (x1.16; ratio 0.73 and 0.82).
+two 1,113 (x1.16; ratio 0.73 and 0.82). On another day's quiet machine of 79.6 GFLOP/s
+(2026-12-25, 07:35 UTC, ``--models cpu --repeats 3 --iterations 4``) one process gave 2,188
+(ceiling 2,894, ratio 0.77; single measurements 2,172-2,273, ratios 0.74-0.79) and two 2,942
+(ceiling 3,768, ratio 0.78): x1.34, and both counts met the targets.
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and

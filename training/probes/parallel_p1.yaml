@@ -1,13 +1,13 @@
 # Probe: does a run in two processes (processes: 2, crowdbench.training.parallel) learn as one
 # process does, per env step? intention_gru_high.yaml's recipe (reward, model, 16 envs, seeds,
-# rates) for its first 1e6 steps, in 1 process(es); parallel_p1.yaml and parallel_p2.yaml differ
-# in processes alone. Judged by the training curves side by side and by the deterministic policies
-# on held-out seed 502 (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes
-# 200).
+# rates) for its first 1e6 steps, in 1 process(es); parallel_p1.yaml and parallel_p2.yaml differ in
+# processes alone. Judged by the training curves side by side and by the deterministic policies on
+# held-out seed 502 (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p1.yaml --out runs/probes/parallel_p1
 # Result at 1e6, held out (seed 502, 200 episodes; success / collision / timeout): 35.5 / 41.0 /
-# 23.5 %, M_cdr 0.277, F 0.212. The two counts interleave within the seeds' spread
-# (planners/checkpoints/README.md, "Probe: training in two processes").
+# 23.5 %, M_cdr 0.277, F 0.212. At 1e6 the two counts interleave within the seeds' spread. At 2e6
+# (gone on with --steps 2000000 --out runs/probes/parallel_p1_2e6): 48.5 / 27.0 / 24.5 %, M_cdr
+# 0.355, F 0.262 (planners/checkpoints/README.md, "Probe: training in two processes").
 name: parallel_p1
 planner: intention_gru
 scenario: high_density

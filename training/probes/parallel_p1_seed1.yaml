@@ -1,13 +1,14 @@
-# Probe (a second draw, torch seed 1, of parallel_p1.yaml): does a run in two processes
-# (processes: 2, crowdbench.training.parallel) learn as one process does, per env step?
+# Probe (a second draw, torch seed 1, of parallel_p1.yaml): does a run in two processes (processes:
+# 2, crowdbench.training.parallel) learn as one process does, per env step?
 # intention_gru_high.yaml's recipe (reward, model, 16 envs, seeds, rates) for its first 1e6 steps,
 # in 1 process(es); parallel_p1.yaml and parallel_p2.yaml differ in processes alone. Judged by the
 # training curves side by side and by the deterministic policies on held-out seed 502
 # (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p1_seed1.yaml --out runs/probes/parallel_p1_seed1
 # Result at 1e6, held out (seed 502, 200 episodes; success / collision / timeout): 16.5 / 44.0 /
-# 39.5 %, M_cdr 0.285, F 0.186. The two counts interleave within the seeds' spread
-# (planners/checkpoints/README.md, "Probe: training in two processes").
+# 39.5 %, M_cdr 0.285, F 0.186. At 1e6 the two counts interleave within the seeds' spread. At 2e6
+# (gone on with --steps 2000000 --out runs/probes/parallel_p1_seed1_2e6): 58.5 / 33.0 / 8.5 %,
+# M_cdr 0.291, F 0.256 (planners/checkpoints/README.md, "Probe: training in two processes").
 name: parallel_p1_seed1
 planner: intention_gru
 scenario: high_density

@@ -1,14 +1,15 @@
 # Probe: does a run in two processes (processes: 2, crowdbench.training.parallel) learn as one
 # process does, per env step? intention_gru_high.yaml's recipe (reward, model, 16 envs, seeds,
-# rates) for its first 1e6 steps, in 2 process(es); parallel_p1.yaml and parallel_p2.yaml differ
-# in processes alone. Judged by the training curves side by side and by the deterministic policies
-# on held-out seed 502 (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes
-# 200).
+# rates) for its first 1e6 steps, in 2 process(es); parallel_p1.yaml and parallel_p2.yaml differ in
+# processes alone. Judged by the training curves side by side and by the deterministic policies on
+# held-out seed 502 (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p2.yaml --out runs/probes/parallel_p2
 # Result at 1e6, held out (seed 502, 200 episodes; success / collision / timeout): 30.5 / 57.0 /
 # 12.5 %, M_cdr 0.208, F 0.216 (a first run, before the advantages were normalised over both
-# processes: 20.0 / 43.0 / 37.0 %, F 0.159). The two counts interleave within the seeds' spread
-# (planners/checkpoints/README.md, "Probe: training in two processes").
+# processes: 20.0 / 43.0 / 37.0 %, F 0.159). At 1e6 the two counts interleave within the seeds'
+# spread. At 2e6 (gone on with --steps 2000000 --out runs/probes/parallel_p2_2e6): 44.0 / 44.5 /
+# 11.5 %, M_cdr 0.283, F 0.225 (planners/checkpoints/README.md, "Probe: training in two
+# processes").
 name: parallel_p2
 planner: intention_gru
 scenario: high_density

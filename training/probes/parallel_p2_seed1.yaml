@@ -1,13 +1,14 @@
-# Probe (a second draw, torch seed 1, of parallel_p2.yaml): does a run in two processes
-# (processes: 2, crowdbench.training.parallel) learn as one process does, per env step?
+# Probe (a second draw, torch seed 1, of parallel_p2.yaml): does a run in two processes (processes:
+# 2, crowdbench.training.parallel) learn as one process does, per env step?
 # intention_gru_high.yaml's recipe (reward, model, 16 envs, seeds, rates) for its first 1e6 steps,
 # in 2 process(es); parallel_p1.yaml and parallel_p2.yaml differ in processes alone. Judged by the
 # training curves side by side and by the deterministic policies on held-out seed 502
 # (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p2_seed1.yaml --out runs/probes/parallel_p2_seed1
 # Result at 1e6, held out (seed 502, 200 episodes; success / collision / timeout): 26.5 / 49.0 /
-# 24.5 %, M_cdr 0.233, F 0.231. The two counts interleave within the seeds' spread
-# (planners/checkpoints/README.md, "Probe: training in two processes").
+# 24.5 %, M_cdr 0.233, F 0.231. At 1e6 the two counts interleave within the seeds' spread. At 2e6
+# (gone on with --steps 2000000 --out runs/probes/parallel_p2_seed1_2e6): 35.5 / 46.0 / 18.5 %,
+# M_cdr 0.308, F 0.183 (planners/checkpoints/README.md, "Probe: training in two processes").
 name: parallel_p2_seed1
 planner: intention_gru
 scenario: high_density
