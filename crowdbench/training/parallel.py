@@ -97,16 +97,16 @@ def check_split(num_envs: int, processes: int, mini_batches: int) -> None:
             f"num_envs {num_envs} is not a multiple of processes {processes} "
             "(each process steps as many worlds)"
         )
-    if processes == 1 and num_envs % mini_batches:
-        raise ConfigError(
-            f"num_envs {num_envs} is not a multiple of ppo.num_mini_batches {mini_batches} "
-            "(recurrent mini-batches split the envs)"
+    per_process = num_envs // processes
+    if per_process % mini_batches:
+        alone = processes == 1
+        what = f"num_envs {num_envs}" + (
+            "" if alone else f" / processes {processes} = {per_process} worlds per process"
         )
-    if (num_envs // processes) % mini_batches:
+        split = "the envs" if alone else "each process's worlds"
         raise ConfigError(
-            f"num_envs {num_envs} / processes {processes} = {num_envs // processes} worlds per "
-            f"process is not a multiple of ppo.num_mini_batches {mini_batches} (recurrent "
-            "mini-batches split each process's worlds)"
+            f"{what} is not a multiple of ppo.num_mini_batches {mini_batches} (recurrent "
+            f"mini-batches split {split})"
         )
 
 
@@ -170,14 +170,10 @@ def start_worker(rank: int, size: int, store: Path) -> Group:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     parent = multiprocessing.parent_process()  # rank 0, even if it died while this one started
+    assert parent is not None, "a worker is a process that Workers started"
 
     def watch() -> None:  # rank 0 gone (killed): nothing is left to train for
-        if parent is None:  # not started by Workers: watch the process that started this one
-            first = os.getppid()
-            while os.getppid() == first:
-                time.sleep(1.0)
-        else:
-            parent.join()
+        parent.join()
         # rank 0 can no longer remove the store; this process may be writing into it still
         for _ in range(50):
             shutil.rmtree(store.parent, ignore_errors=True)

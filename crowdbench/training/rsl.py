@@ -207,9 +207,7 @@ class EpisodeTally:
 
     def add(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
         """One env step, as ``Logger.process_env_step`` takes it."""
-        if "episode" in extras:
-            self.extras.append(extras["episode"])
-        elif "log" in extras:
+        if "log" in extras:  # CrowdVecEnv's (rsl-rl would take an "episode" first: none here)
             self.extras.append(extras["log"])
         self.running_return += rewards.cpu()
         self.running_length += 1
