@@ -369,6 +369,36 @@ def test_plot_training_draws_held_out_scores_and_stops_where_asked(tmp_path):
         cli_plot_training.run(_cli("plot-training", str(run), "--out", str(cut), "--until", "0"))
 
 
+def test_plot_training_compares_several_runs_with_a_colour_a_label(tmp_path):
+    runs = [_training_run(tmp_path / f"run{i}", 20 + 10 * i) for i in range(3)]
+    for i, run in enumerate(runs[:2]):  # the third never scored: no points, still a curve
+        scored = [_scored(f"step_{k}.pt", k, k / 20000 + 0.1 * i) for k in (4800, 9600)]
+        (run / "evaluations.jsonl").write_text("".join(json.dumps(r) + "\n" for r in scored))
+    out = tmp_path / "compare.png"
+    argv = ["plot-training", *map(str, runs), "--out", str(out)]
+    argv += ["--label", "one", "--label", "two", "--label", "one"]
+    assert cli_plot_training.run(_cli(*argv)) == 0
+    image = np.asarray(Image.open(out).convert("RGB"), dtype=int)
+    assert image.shape[1] > 1.3 * 1430  # four panels: the held-out F's beside the three
+    blue, orange = np.array([31, 119, 180]), np.array([255, 127, 14])  # C0, C1
+    green = np.array([44, 160, 44])  # C2
+    near = lambda c: (np.abs(image - c).max(axis=2) <= COLOR_TOLERANCE).sum()  # noqa: E731
+    assert near(blue) > 100 and near(orange) > 100  # two labels, two colours
+    assert near(green) == 0  # the third run shares the first's label
+    from crowdbench.training.curves import plot_runs
+
+    alone = plot_runs(runs[2:] * 2, tmp_path / "unscored.png")  # no run scored: three panels
+    assert Image.open(alone).size[0] < image.shape[1]
+    with pytest.raises(ConfigError, match="--label: 2 given for 3 run"):
+        cli_plot_training.run(_cli(*argv[:-2]))
+    with pytest.raises(ConfigError, match="--label: 1 given for 1 run"):
+        cli_plot_training.run(
+            _cli("plot-training", str(runs[0]), "--out", str(out), "--label", "x")
+        )
+    with pytest.raises(ConfigError, match="no training log"):
+        cli_plot_training.run(_cli("plot-training", str(runs[0]), str(tmp_path), "--out", str(out)))
+
+
 def test_rate_panels_span_the_plotted_rates_not_zero_to_one():
     from crowdbench.training.curves import rate_limits
 

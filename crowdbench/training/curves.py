@@ -237,9 +237,7 @@ def plot_training(
             ax.set_ylim(*rate_limits(drawn))
         if mark_steps is not None:
             ax.axvline(mark_steps, color="0.3", ls="--", lw=1, label=f"exported ({mark_steps:.3g})")
-    name = folder.name
-    if (folder / "config.yaml").exists():  # a run folder: its config names the run
-        name = yaml.safe_load((folder / "config.yaml").read_text()).get("name", name)
+    name = run_name(folder)
     fig.suptitle(f"{name}: training curves (means over ~{SMOOTH_EPISODES} episodes)")
     # One legend under the panels, from the panel that draws every kind of line: inside a
     # panel it covered the rates.
@@ -248,6 +246,99 @@ def plot_training(
         handles, labels = axes[-1].get_legend_handles_labels()
         fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 4), fontsize=8)
     fig.tight_layout(rect=(0, 0.09 if legend else 0, 1, 1))
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return out_png
+
+
+def run_name(folder: Path) -> str:
+    """A run's name: its config's ``name``, else the folder's."""
+    if (folder / "config.yaml").exists():
+        return str(yaml.safe_load((folder / "config.yaml").read_text()).get("name", folder.name))
+    return folder.name
+
+
+def plot_runs(
+    logdirs: list[str | Path],
+    out_png: str | Path,
+    labels: list[str] | None = None,
+    mark_steps: int | None = None,
+    until: int | None = None,
+) -> Path:
+    """Several runs' learning curves in one figure, to compare them: a sweep, or draws.
+
+    Args:
+        logdirs: run folders (or their ``progress.jsonl``), two or more.
+        out_png: the figure to write.
+        labels: one a run, in order (default: each run's name, :func:`run_name`). Runs that
+            share a label share a colour and one legend entry: draws of one setting, say.
+        mark_steps: draw a dashed line at this many env steps.
+        until: plot only up to this many env steps.
+
+    The panels are :func:`plot_training`'s three (each run's training curve, with its main
+    protocol's held-out success and collision rates as points in its colour), and a fourth of
+    the held-out composite ``F`` by steps, each run's points joined, where any run was scored:
+    the figure a comparison is judged by.
+    """
+    folders = [Path(d) if Path(d).is_dir() else Path(d).parent for d in logdirs]
+    names = list(labels) if labels is not None else [run_name(f) for f in folders]
+    if len(names) != len(folders):
+        raise ValueError(f"{len(names)} labels for {len(folders)} runs")
+    colours = {name: f"C{i % 10}" for i, name in enumerate(dict.fromkeys(names))}
+    runs = []
+    for logdir, folder in zip(logdirs, folders, strict=True):
+        rows = read_progress(logdir)
+        protocols = evaluation_protocols(folder)
+        held_out = protocols[0] if protocols else []
+        if until is not None:
+            rows = [r for r in rows if r["env_steps"] <= until]
+            held_out = [r for r in held_out if r["steps"] <= until]
+        runs.append((rows, held_out))
+    scored = [held for _, held in runs if held]
+    panels: list[tuple[str | None, str, str | None]] = [
+        ("return", "mean episode return", None),
+        ("success_rate", "success rate", "success"),
+        ("collision_rate", "collision rate", "collision"),
+    ]
+    if scored:
+        panels.append((None, "held-out F (deterministic)", "F"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.3 * len(panels), 3.6), sharex=True)
+    labelled: set[str] = set()
+    for ax, (key, title, held_key) in zip(axes, panels, strict=True):
+        drawn: list[float] = []
+        for (rows, held_out), name in zip(runs, names, strict=True):
+            colour = colours[name]
+            if key is not None and rows:
+                curve = smoothed(rows, key)
+                seen = np.cumsum([r.get("episodes", 0) for r in rows])
+                drawn.extend(curve[seen >= SMOOTH_EPISODES // 5])
+                # one legend entry a label, from the first panel
+                label = name if ax is axes[0] and name not in labelled else None
+                labelled.add(name)
+                steps = [r["env_steps"] for r in rows]
+                ax.plot(steps, curve, lw=1.2, color=colour, alpha=0.85, label=label)
+            if held_key and held_out:
+                values = [r[held_key] for r in held_out if r.get(held_key) is not None]
+                at = [r["steps"] for r in held_out if r.get(held_key) is not None]
+                drawn.extend(values)
+                ax.plot(at, values, "o-" if key is None else "o", color=colour, ms=4, lw=0.8)
+        ax.set_title(title)
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+        if held_key:
+            ax.set_ylim(*rate_limits(drawn))
+        if mark_steps is not None:
+            ax.axvline(mark_steps, color="0.3", ls="--", lw=1)
+    protocol = {protocol_label(held[0]) for held in scored}
+    held = f"; points: held out, {protocol.pop()}" if len(protocol) == 1 else ""
+    held = held or ("; points: held out, each run's main protocol" if scored else "")
+    means = f"means over ~{SMOOTH_EPISODES} episodes"
+    fig.suptitle(f"{len(folders)} runs: training curves ({means}){held}")
+    handles, legend_labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, legend_labels, loc="lower center", ncol=min(len(handles), 5), fontsize=8)
+    fig.tight_layout(rect=(0, 0.09, 1, 1))
+    out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
