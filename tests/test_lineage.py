@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -220,3 +222,61 @@ def test_an_unknown_policy_and_a_busy_run_are_errors(tmp_path, capsys):
             == 2
         )
     assert "another process is training this run" in capsys.readouterr().err
+
+
+def _git(cwd: Path, *args: str) -> str:
+    env = {"GIT_AUTHOR_DATE": "2026-12-01T00:00:00", "GIT_COMMITTER_DATE": "2026-12-01T00:00:00"}
+    run = subprocess.run(
+        ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+        cwd=cwd, capture_output=True, text=True, check=True, env={**os.environ, **env},
+    )  # fmt: skip
+    return run.stdout.strip()
+
+
+def test_history_lists_every_shipped_version_newest_first(tmp_path):
+    """Each commit of NAME.pt is a row: its JSON's run, snapshot and lineage steps, successor."""
+    lineage = _module()
+    folder = tmp_path / "planners" / "checkpoints"
+    folder.mkdir(parents=True)
+    _git(tmp_path, "init", "-q")
+    shipped = []
+    for k, record in enumerate(
+        [
+            None,  # the first version came without a JSON
+            {"name": "run_a", "steps": 1000, "exported_from": "checkpoints/step_1000.pt"},
+            {"name": "run_b", "steps": 500, "init_steps": 2000},
+        ]
+    ):
+        (folder / "pol.pt").write_bytes(bytes([k]))
+        if record is not None:
+            (folder / "pol.json").write_text(json.dumps(record))
+        _git(tmp_path, "add", "-A")
+        _git(tmp_path, "commit", "-qm", f"version {k}")
+        shipped.append(_git(tmp_path, "rev-parse", "HEAD")[:7])
+    (folder / "README.md").write_text("a later commit that leaves the policy alone")
+    _git(tmp_path, "add", "-A")
+    _git(tmp_path, "commit", "-qm", "docs")
+    rows = lineage.history(folder, ["pol"]).splitlines()
+    assert rows[2:] == [
+        f"| `pol.pt` | `{shipped[2]}` | 2026-12-01 | `run_b` | the run's end | 2,500 | now |",
+        f"| `pol.pt` | `{shipped[1]}` | 2026-12-01 | `run_a` | checkpoints/step_1000.pt | 1,000 "
+        f"| `{shipped[2]}` |",
+        f"| `pol.pt` | `{shipped[0]}` | 2026-12-01 |  |  |  | `{shipped[1]}` |",
+    ]
+    with pytest.raises(ConfigError, match="no version in git's history"):
+        lineage.history(folder, ["other"])
+    with pytest.raises(ConfigError, match="history needs a git checkout"):
+        lineage.history(tmp_path.parent, ["pol"])
+
+
+def test_the_checkpoints_readme_versions_are_the_history():
+    """planners/checkpoints/README.md's table of versions is what `lineage.py history` prints."""
+    lineage = _module()
+    try:
+        shallow = _git(lineage.CHECKPOINTS, "rev-parse", "--is-shallow-repository")
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout")
+    if shallow == "true":
+        pytest.skip("a shallow clone holds only the last versions")
+    table = lineage.history(lineage.CHECKPOINTS, sorted(lineage.load_plan().shipped))
+    assert table in (lineage.CHECKPOINTS / "README.md").read_text()

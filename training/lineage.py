@@ -21,6 +21,13 @@ takes from it). It also checks the plan:
 
 It exits 1 and names every problem it finds.
 
+``python training/lineage.py history [NAME ...]`` prints every version of each shipped policy
+that git's history holds, newest first: the commit that shipped it, its run and snapshot (from
+the JSON of that commit), its lineage's env steps and the commit that replaced it. The sections
+of ``planners/checkpoints/README.md`` are a journal, and "the shipped policy" in one of them is
+the version shipped when it was written: ``git show COMMIT:planners/checkpoints/NAME.pt`` gives
+it back.
+
 ``python training/lineage.py run NAME [NAME ...] --out runs/lineage`` trains the chains again,
 one run after another, each in ``OUT/<run>/``, from a config written to ``OUT/configs/<run>.yaml``:
 the run's config with ``init_from`` pointing at its start in ``OUT``. A policy hand-off is
@@ -46,6 +53,7 @@ import dataclasses
 import fcntl
 import json
 import shutil
+import subprocess
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -349,6 +357,54 @@ def show(plan: Plan, names: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
+def _git(cwd: Path, *args: str) -> str:
+    """``git args`` in ``cwd``'s repository, its output; a ConfigError where git cannot."""
+    try:
+        done = subprocess.run(
+            ["git", *args], cwd=cwd, capture_output=True, text=True, check=True, timeout=60
+        )
+    except (OSError, subprocess.SubprocessError) as exc:
+        detail = getattr(exc, "stderr", "") or str(exc)
+        raise ConfigError(f"history needs a git checkout: git {args[0]}: {detail.strip()}") from exc
+    return done.stdout
+
+
+def history(checkpoints: Path, names: Sequence[str]) -> str:
+    """Every version of each shipped policy in git's history, newest first, as a markdown table.
+
+    A version is a commit that changed ``NAME.pt``; its row gives the run its JSON (at that
+    commit) names, the snapshot it was exported from, the lineage's env steps (``steps`` +
+    ``init_steps``) and the commit that replaced it. ``git show COMMIT:PATH`` gives the file: what
+    a section of ``planners/checkpoints/README.md`` written while it shipped calls "the shipped"
+    policy.
+    """
+    top = Path(_git(checkpoints, "rev-parse", "--show-toplevel").strip())
+    folder = checkpoints.resolve().relative_to(top.resolve()).as_posix()
+    rows = ["| policy | shipped at | date | run | snapshot | lineage env steps | replaced at |"]
+    rows.append("|---|---|---|---|---|---:|---|")
+    for name in names:
+        log = _git(top, "log", "--format=%H %ad", "--date=short", "--", f"{folder}/{name}.pt")
+        versions = [line.split() for line in log.splitlines() if line.strip()]
+        if not versions:
+            raise ConfigError(f"{folder}/{name}.pt: no version in git's history")
+        replaced = "now"
+        for commit, date in versions:
+            short = commit[:7]  # not git's %h, whose length grows with the repository
+            try:
+                record = json.loads(_git(top, "show", f"{commit}:{folder}/{name}.json"))
+            except (ConfigError, ValueError):
+                record = {}  # a version shipped without its JSON
+            steps = record.get("steps")
+            total = "" if steps is None else f"{steps + (record.get('init_steps') or 0):,}"
+            snapshot = record.get("exported_from") or ("the run's end" if steps else "")
+            run = f"`{record['name']}`" if record.get("name") else ""
+            rows.append(
+                f"| `{name}.pt` | `{short}` | {date} | {run} | {snapshot} | {total} | {replaced} |"
+            )
+            replaced = f"`{short}`"
+    return "\n".join(rows)
+
+
 def _shown(path: Path) -> str:
     try:
         return str(path.resolve().relative_to(Path.cwd().resolve()))
@@ -481,7 +537,7 @@ class Trainer:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python training/lineage.py {show,run}`` (see the module docstring)."""
+    """``python training/lineage.py {show,history,run}`` (see the module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lineages", default=str(LINEAGES), help="the lineages file")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -491,6 +547,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--checkpoints",
         default=str(CHECKPOINTS),
         help="the shipped policies' folder, whose JSONs the chains are checked against",
+    )
+    p_history = sub.add_parser(
+        "history", help="every version of the shipped policies in git, as a markdown table"
+    )
+    p_history.add_argument("names", nargs="*", help="shipped policies (default: every one)")
+    p_history.add_argument(
+        "--checkpoints", default=str(CHECKPOINTS), help="the shipped policies' folder"
     )
     p_run = sub.add_parser("run", help="train chains again (resumable)")
     p_run.add_argument("names", nargs="+", help="shipped policies, or 'all'")
@@ -503,6 +566,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             names = sorted(plan.shipped)
         for name in names:
             plan.chain(name)  # an unknown name: the error says which are known
+        if args.command == "history":
+            print(history(Path(args.checkpoints), names))
+            return 0
         if args.command == "show":
             print(show(plan, names))
             checkpoints = Path(args.checkpoints)
