@@ -1,4 +1,4 @@
-"""Learning curves of a training run, from its ``progress.jsonl`` (one JSON line per iteration)."""
+"""Learning curves of training runs, from their ``progress.jsonl`` (one JSON line per iteration)."""
 
 from __future__ import annotations
 
