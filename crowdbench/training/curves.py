@@ -273,7 +273,7 @@ def plot_runs(
         out_png: the figure to write.
         labels: one a run, in order (default: each run's name, :func:`run_name`). Runs that
             share a label share a colour and one legend entry: draws of one setting, say.
-        mark_steps: draw a dashed line at this many env steps.
+        mark_steps: draw a dashed line at this many env steps (an exported snapshot's, say).
         until: plot only up to this many env steps.
 
     The panels are :func:`plot_training`'s three (each run's training curve, with its main
@@ -329,7 +329,8 @@ def plot_runs(
         if held_key:
             ax.set_ylim(*rate_limits(drawn))
         if mark_steps is not None:
-            ax.axvline(mark_steps, color="0.3", ls="--", lw=1)
+            mark = f"marked ({mark_steps:.3g})" if ax is axes[0] else None
+            ax.axvline(mark_steps, color="0.3", ls="--", lw=1, label=mark)
     protocol = {protocol_label(held[0]) for held in scored}
     held = f"; points: held out, {protocol.pop()}" if len(protocol) == 1 else ""
     held = held or ("; points: held out, each run's main protocol" if scored else "")
