@@ -6,6 +6,9 @@
 # to 1e6, then on to 2e6 with --steps 2000000). Judged by the deterministic policies on held-out
 # seed 502 (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p2_seed2.yaml --out runs/probes/parallel_p2_seed2
+# Result, held out (seed 502, 200 episodes; success / collision / timeout): at 1e6 26.5 / 55.0 /
+# 18.5 %, F 0.216; at 2e6 25.5 / 56.5 / 18.0 %, M_cdr 0.325, F 0.176
+# (planners/checkpoints/README.md, "On to 2e6, and a third draw").
 name: parallel_p2_seed2
 planner: intention_gru
 scenario: high_density
