@@ -48,7 +48,11 @@ x1.30, single measurements 1,854-2,197 and 2,494-2,862. At the shipped configs' 
 two 1,113 (x1.16; ratio 0.73 and 0.82). On another day's quiet machine of 79.6 GFLOP/s
 (2026-12-25, 07:35 UTC, ``--models cpu --repeats 3 --iterations 4``) one process gave 2,188
 (ceiling 2,894, ratio 0.77; single measurements 2,172-2,273, ratios 0.74-0.79) and two 2,942
-(ceiling 3,768, ratio 0.78): x1.34, and both counts met the targets.
+(ceiling 3,768, ratio 0.78): x1.34, and both counts met the targets. On a fresh machine of
+68.0 GFLOP/s the same day (10:20 UTC, the same command) one process gave 1,939 (ceiling 2,090,
+ratio 0.89; single measurements 1,286-2,030) and two 2,008 (ceiling 2,418, ratio 0.76): x1.04,
+the one-process figure 3 % short of 2,000 with its ratio above target, as the ceiling's rule
+above says of a ceiling below 2,200.
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and

@@ -123,7 +123,7 @@ class TrainConfig:
         le=64,
         doc="training processes, one core each: each steps num_envs / processes of the worlds "
         "and PPO averages their gradients (crowdbench.training.parallel; on 2 vCPUs, 2 gave "
-        "x1.13-1.34 env-steps/s at 16-64 worlds: bench/train.py)",
+        "x1.04-1.34 env-steps/s at 16-64 worlds: bench/train.py)",
     )
     ppo: PPOConfig = param(factory=PPOConfig, doc="PPO hyperparameters")
     critic_warmup_steps: int = param(
