@@ -168,6 +168,41 @@ def rate_limits(values: list[float] | np.ndarray, margin: float = 0.05) -> tuple
     return max(-0.02, float(finite.min()) - margin), min(1.02, float(finite.max()) + margin)
 
 
+# each figure's panels: the progress log's key, the title, and the held-out key drawn on it
+PANELS: tuple[tuple[str, str, str | None], ...] = (
+    ("return", "mean episode return", None),
+    ("success_rate", "success rate", "success"),
+    ("collision_rate", "collision rate", "collision"),
+)
+
+
+def _run_folder(logdir: str | Path) -> Path:
+    """The run folder of ``logdir``: itself, or the folder of the progress log it names."""
+    return Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
+
+
+def _curve(ax: Any, rows: list[dict[str, Any]], key: str, **style: Any) -> np.ndarray:
+    """Draw ``key``'s smoothed curve on ``ax``; return the values the panel's range is made of.
+
+    The range leaves out the first rows' means over a handful of episodes (a 100 % collision
+    rate over the first two, say): they are drawn, clipped.
+    """
+    curve = smoothed(rows, key)
+    seen = np.cumsum([r.get("episodes", 0) for r in rows])
+    ax.plot(np.array([r["env_steps"] for r in rows], dtype=float), curve, **style)
+    return curve[seen >= SMOOTH_EPISODES // 5]
+
+
+def _save(fig: Any, out_png: str | Path, legend: bool) -> Path:
+    """Lay ``fig`` out (room under the panels for a legend), write it, close it."""
+    fig.tight_layout(rect=(0, 0.09 if legend else 0, 1, 1))
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return out_png
+
+
 def plot_training(
     logdir: str | Path,
     out_png: str | Path,
@@ -191,29 +226,17 @@ def plot_training(
     A rate panel spans the rates it draws (:func:`rate_limits`), not 0-1.
     """
     rows = read_progress(logdir)
-    folder = Path(logdir) if Path(logdir).is_dir() else Path(logdir).parent
+    folder = _run_folder(logdir)
     protocols = evaluation_protocols(folder)[: len(HELD_OUT_STYLES)]
     if until is not None:
         rows = [r for r in rows if r["env_steps"] <= until]
         protocols = [[r for r in p if r["steps"] <= until] for p in protocols]
     protocols = [p for p in protocols if p]
-    out_png = Path(out_png)
-    steps = np.array([r["env_steps"] for r in rows], dtype=float)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    panels = [
-        ("return", "mean episode return", None),
-        ("success_rate", "success rate", "success"),
-        ("collision_rate", "collision rate", "collision"),
-    ]
-    for ax, (key, title, held_key) in zip(axes, panels, strict=True):
+    for ax, (key, title, held_key) in zip(axes, PANELS, strict=True):
         drawn: list[float] = []
         if rows:
-            curve = smoothed(rows, key)
-            # The range leaves out the first rows' means over a handful of episodes (a 100 %
-            # collision rate over the first two, say): they are drawn, clipped.
-            seen = np.cumsum([r.get("episodes", 0) for r in rows])
-            drawn.extend(curve[seen >= SMOOTH_EPISODES // 5])
-            ax.plot(steps, curve, lw=1.5, label="training episodes")
+            drawn.extend(_curve(ax, rows, key, lw=1.5, label="training episodes"))
         for i, (held_out, (colour, marker, size)) in enumerate(
             zip(protocols, HELD_OUT_STYLES, strict=False)
         ):
@@ -245,11 +268,7 @@ def plot_training(
     if legend:
         handles, labels = axes[-1].get_legend_handles_labels()
         fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 4), fontsize=8)
-    fig.tight_layout(rect=(0, 0.09 if legend else 0, 1, 1))
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=110)
-    plt.close(fig)
-    return out_png
+    return _save(fig, out_png, legend)
 
 
 def run_name(folder: Path) -> str:
@@ -281,7 +300,7 @@ def plot_runs(
     the held-out composite ``F`` by steps, each run's points joined, where any run was scored:
     the figure a comparison is judged by.
     """
-    folders = [Path(d) if Path(d).is_dir() else Path(d).parent for d in logdirs]
+    folders = [_run_folder(d) for d in logdirs]
     names = list(labels) if labels is not None else [run_name(f) for f in folders]
     if len(names) != len(folders):
         raise ValueError(f"{len(names)} labels for {len(folders)} runs")
@@ -296,11 +315,7 @@ def plot_runs(
             held_out = [r for r in held_out if r["steps"] <= until]
         runs.append((rows, held_out))
     scored = [held for _, held in runs if held]
-    panels: list[tuple[str | None, str, str | None]] = [
-        ("return", "mean episode return", None),
-        ("success_rate", "success rate", "success"),
-        ("collision_rate", "collision rate", "collision"),
-    ]
+    panels: list[tuple[str | None, str, str | None]] = list(PANELS)
     if scored:
         panels.append((None, "held-out F (deterministic)", "F"))
     fig, axes = plt.subplots(1, len(panels), figsize=(4.3 * len(panels), 3.6), sharex=True)
@@ -310,14 +325,11 @@ def plot_runs(
         for (rows, held_out), name in zip(runs, names, strict=True):
             colour = colours[name]
             if key is not None and rows:
-                curve = smoothed(rows, key)
-                seen = np.cumsum([r.get("episodes", 0) for r in rows])
-                drawn.extend(curve[seen >= SMOOTH_EPISODES // 5])
                 # one legend entry a label, from the first panel
                 label = name if ax is axes[0] and name not in labelled else None
                 labelled.add(name)
-                steps = [r["env_steps"] for r in rows]
-                ax.plot(steps, curve, lw=1.2, color=colour, alpha=0.85, label=label)
+                style = {"lw": 1.2, "color": colour, "alpha": 0.85, "label": label}
+                drawn.extend(_curve(ax, rows, key, **style))
             if held_key and held_out:
                 values = [r[held_key] for r in held_out if r.get(held_key) is not None]
                 at = [r["steps"] for r in held_out if r.get(held_key) is not None]
@@ -338,9 +350,4 @@ def plot_runs(
     fig.suptitle(f"{len(folders)} runs: training curves ({means}){held}")
     handles, legend_labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, legend_labels, loc="lower center", ncol=min(len(handles), 5), fontsize=8)
-    fig.tight_layout(rect=(0, 0.09, 1, 1))
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=110)
-    plt.close(fig)
-    return out_png
+    return _save(fig, out_png, legend=True)
