@@ -15,12 +15,14 @@ from conftest import tiny_training_config
 
 from crowdbench.config import ConfigError
 from crowdbench.training.parallel import (
+    SOLO,
     Group,
     ParallelError,
     Workers,
     check_same_weights,
     check_split,
     leave_group,
+    ranks,
     worker,
 )
 from crowdbench.training.vec_env import CrowdVecEnv
@@ -205,6 +207,92 @@ def test_advantages_are_normalised_over_every_process_rollout_not_each_its_own()
     assert torch.allclose(
         alone, (halves[1] - halves[1].mean()) / (halves[1].std() + 1e-8), atol=1e-5
     )
+
+
+ROLLOUT_FIELDS = ("actions", "rewards", "dones", "values", "actions_log_prob")
+
+
+def _rollout(config: str) -> tuple[dict, dict]:
+    """One process's first rollout of ``config``, as tensors, and its weights before any update."""
+    from crowdbench.training.config import load_config
+    from crowdbench.training.train import make_runner
+
+    runner, env = make_runner(load_config(config), None)
+    alg, obs = runner.alg, env.get_observations()
+    with torch.inference_mode():
+        for _ in range(alg.storage.num_transitions_per_env):
+            obs, rewards, dones, extras = env.step(alg.act(obs))
+            alg.process_env_step(obs, rewards, dones, extras)
+    st = alg.storage
+    rollout = {
+        "observations": dict(st.observations.items()),
+        "last": dict(obs.items()),  # what the critic bootstraps the returns from
+        "state": alg.actor.get_hidden_state(),  # the GRU's, after the last step
+        **{key: getattr(st, key) for key in ROLLOUT_FIELDS},
+        "distribution_params": list(st.distribution_params),
+        "hidden_a": list(st.saved_hidden_state_a),
+        "hidden_c": list(st.saved_hidden_state_c),
+    }
+    return rollout, _weights(runner)
+
+
+def _weights(runner) -> dict[str, torch.Tensor]:
+    actor, critic = runner.alg.actor.state_dict(), runner.alg.critic.state_dict()
+    return {f"actor.{k}": v.clone() for k, v in actor.items()} | {
+        f"critic.{k}": v.clone() for k, v in critic.items()
+    }
+
+
+def _update_on(config: str, rollout: dict, worlds: list[int], group: Group) -> dict:
+    """PPO's update of ``config``'s runner in ``group`` on ``rollout``'s ``worlds``: its weights."""
+    from tensordict import TensorDict
+
+    from crowdbench.training.config import load_config
+    from crowdbench.training.train import make_runner
+
+    runner, _ = make_runner(load_config(config), None, group=group)
+    alg, st, at = runner.alg, runner.alg.storage, torch.tensor(worlds)
+    if group.size > 1:
+        alg.broadcast_parameters()  # as learning starts (CrowdRunner.learn)
+    for key, value in rollout["observations"].items():
+        st.observations[key].copy_(value[:, at])
+    for key in ROLLOUT_FIELDS:
+        getattr(st, key).copy_(rollout[key][:, at])
+    st.distribution_params = tuple(p[:, at] for p in rollout["distribution_params"])
+    # saved states: [steps, layers, worlds, hidden]
+    st.saved_hidden_state_a = [h[:, :, at] for h in rollout["hidden_a"]]
+    st.saved_hidden_state_c = [h[:, :, at] for h in rollout["hidden_c"]]
+    st.step = st.num_transitions_per_env
+    alg.actor.reset(hidden_state=rollout["state"][:, at].clone())
+    last = TensorDict({k: v[at] for k, v in rollout["last"].items()}, batch_size=[len(worlds)])
+    with torch.inference_mode():
+        alg.compute_returns(last)
+    alg.update()
+    return _weights(runner)
+
+
+def _update_rank(rank: int, size: int, store, config: str, rollout: str, worlds: list) -> None:
+    with worker(rank, size, store) as group:
+        _update_on(config, torch.load(rollout, weights_only=True), worlds, group)
+
+
+@pytest.mark.slow
+def test_an_update_in_two_processes_is_one_process_update_of_the_same_rollout(tmp_path):
+    # 60 steps, so that episodes end inside the rollout and the update splits trajectories;
+    # 2 mini-batches of 2 worlds each. Rank r holds worlds r and r + 2: its first mini-batch is
+    # world r, so the two processes' first mini-batch is worlds 0 and 1, as one process's is.
+    ppo = {"num_steps_per_env": 60, "learning_rate": 1e-3, "num_mini_batches": 2}
+    one, two = (_config(tmp_path, processes=p, ppo=ppo) for p in (1, 2))
+    rollout, before = _rollout(one)
+    assert rollout["dones"].any()
+    path = tmp_path / "rollout.pt"
+    torch.save(rollout, path)
+    alone = _update_on(one, rollout, [0, 1, 2, 3], SOLO)
+    with ranks(_update_rank, 2, (two, str(path), [1, 3])) as group:
+        together = _update_on(two, rollout, [0, 2], group)
+    assert max((alone[k] - before[k]).abs().max() for k in alone) > 1e-2  # the update moved them
+    # the same weights, but for the order of the floating-point sums
+    assert all(torch.allclose(together[k], alone[k], rtol=0, atol=1e-6) for k in alone)
 
 
 def test_a_workers_tally_buffers_its_episodes_as_rsl_rls_logger_does():

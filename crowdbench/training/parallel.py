@@ -13,9 +13,13 @@ rsl-rl's runner does not set up (it asks NCCL and CUDA): :class:`Group` and
 What stays as in one process:
 
 * the averaged gradient of a mini-batch is the mean over the same number of robot-steps, so
-  PPO's update is the same algorithm (the mini-batches draw their worlds within each process,
-  and the floating-point sums run in another order, so a run is not bit-identical to a
-  one-process run of the same config; ``processes: 1`` is unchanged);
+  PPO's update is the same algorithm: on the same rollout, with mini-batches of the same
+  worlds, two processes' update gives one process's weights to 1e-6
+  (``tests/test_parallel.py``). A run is not bit-identical to a one-process run of the same
+  config: the mini-batches draw their worlds within each process (one process's first of two
+  is worlds ``0 .. B/2 - 1``, two processes' is the first quarter of each half), the ranks
+  draw their own action noise, and the floating-point sums run in another order
+  (``processes: 1`` is unchanged);
 * the weights and the optimizer's state are the same in every process: rank 0's are broadcast
   when learning starts, and every process applies the same averaged gradients;
 * checkpoints and the progress log are the whole run's: rank 0 writes them, with the episodes
