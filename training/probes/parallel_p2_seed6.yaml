@@ -1,0 +1,58 @@
+# Probe (draw 7, torch seed 6, of parallel_p2.yaml, to 1e6 steps): a confirmation, on seeds
+# not drawn before, of what five draws in each count showed at 1e6 steps: every two-process
+# draw above every one-process draw (held-out F 0.220 against 0.190, exact permutation p = 0.008).
+# intention_gru_high.yaml's recipe (reward, model, 16 envs, seeds, rates) for its first 1e6 steps,
+# in 2 process(es); parallel_p1_seed6.yaml and parallel_p2_seed6.yaml differ in processes alone.
+# Judged by the deterministic policies on held-out seed 502
+# (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
+# Launch: crowdbench train training/probes/parallel_p2_seed6.yaml --out runs/probes/parallel_p2_seed6
+name: parallel_p2_seed6
+planner: intention_gru
+scenario: high_density
+model:                     # planners/configs/intention_gru_cpu.yaml with init_std 0.5
+  name: cpu_std05
+  edge_hidden: 32
+  attn_dim: 64
+  attn_heads: 2
+  spatial_dim: 64
+  robot_dim: 64
+  rh_attn_dim: 32
+  gru_embed: 32
+  gru_hidden: 64
+  gru_output: 64
+  head_hidden: 64
+  pred_steps: 5
+  pred_dt: 0.25
+  pad_value: 15.0
+  init_std: 0.5            # m/s
+reward: {collision: -20.0, goal: 10.0, discomfort_distance: 0.25, discomfort_offset: -0.625,
+         discomfort_slope: 2.5, progress: 2.0}
+seed: 6                    # torch: initial weights and action samples
+env_seed: 1000             # training episodes (1000, k); boards: seeds 0-9; held out: 500-523
+num_envs: 16               # docs/definitions.md §6
+total_steps: 1000000        # a confirmation at 1e6, where five draws parted
+torch_threads: 1
+update_threads: 1
+processes: 2                # the only difference between the two probes
+checkpoint_minutes: 5
+snapshot_steps: 1000000    # the 1e6 policy too, as the other draws were judged
+print_every: 50
+ppo:                       # docs/definitions.md §6, with the probes' learning rate
+  learning_rate: 3.0e-4
+  # Added at 6.1-6.7e6 steps (the held-out success of intention_gru_high sat at 43-50 % from
+  # 3e6 to 6.4e6 steps, its 4e6 snapshot at 28 %: the rate that made the probes learn fast
+  # keeps the late policy moving): from 7e6 steps of the policy's training on (a warm
+  # start's counted), CrowdNav++'s own rate (arguments.py: lr 4e-5), for all four runs.
+  learning_rate_steps: {7000000: 4.0e-5}
+  optimizer: rmsprop
+  rmsprop_alpha: 0.99
+  optimizer_eps: 1.0e-5
+  gamma: 0.99
+  lam: 0.95
+  max_grad_norm: 0.5
+  num_steps_per_env: 30
+  num_learning_epochs: 5
+  num_mini_batches: 2
+  clip_param: 0.2
+  value_loss_coef: 0.5
+  entropy_coef: 0.0
