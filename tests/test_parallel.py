@@ -34,6 +34,16 @@ def test_a_slice_of_the_worlds_plays_the_episodes_those_worlds_play_in_one_proce
     assert [part.episode_index(b) for b in range(2)] == [2, 3]
     for key, value in part.get_observations().items():
         assert torch.equal(value, whole.get_observations()[key][2:]), key
+    # and go on alike, bit for bit, through the end of an episode and into the next
+    generator, ended = torch.Generator().manual_seed(0), 0
+    for _ in range(100):
+        actions = 0.8 * torch.randn(4, 2, generator=generator)  # m/s
+        obs_w, rewards_w, dones_w, _ = whole.step(actions)
+        obs_p, rewards_p, dones_p, _ = part.step(actions[2:])
+        assert all(torch.equal(obs_w[k][2:], obs_p[k]) for k in obs_p.keys())
+        assert torch.equal(rewards_w[2:], rewards_p) and torch.equal(dones_w[2:], dones_p)
+        ended += int(dones_p.sum())
+    assert ended
     # a run's state (every world's) loads into a slice: each world moves on to its next round
     part.load_state_dict({"num_envs": 4, "seed": 7, "rounds": [5, 6, 7, 8]})
     assert part.state_dict()["rounds"] == [8, 9]
