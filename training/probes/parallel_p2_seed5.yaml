@@ -6,6 +6,8 @@
 # Judged by the deterministic policies on held-out seed 502
 # (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p2_seed5.yaml --out runs/probes/parallel_p2_seed5
+# Result, held out (seed 502, 200 episodes; success / collision / timeout): at 1e6
+# 30.5 / 57.5 / 12.0 %, M_cdr 0.249, F 0.171 (planners/checkpoints/README.md, "Four draws more, to 1e6").
 name: parallel_p2_seed5
 planner: intention_gru
 scenario: high_density

@@ -6,6 +6,8 @@
 # Judged by the deterministic policies on held-out seed 502
 # (training/evaluate_snapshots.py CONFIG --out RUN --seed 502 --episodes 200).
 # Launch: crowdbench train training/probes/parallel_p2_seed8.yaml --out runs/probes/parallel_p2_seed8
+# Result, held out (seed 502, 200 episodes; success / collision / timeout): at 1e6
+# 18.0 / 58.0 / 24.0 %, M_cdr 0.293, F 0.177 (planners/checkpoints/README.md, "Four draws more, to 1e6").
 name: parallel_p2_seed8
 planner: intention_gru
 scenario: high_density
