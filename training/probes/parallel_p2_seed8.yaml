@@ -8,6 +8,10 @@
 # Launch: crowdbench train training/probes/parallel_p2_seed8.yaml --out runs/probes/parallel_p2_seed8
 # Result, held out (seed 502, 200 episodes; success / collision / timeout): at 1e6
 # 18.0 / 58.0 / 24.0 %, M_cdr 0.293, F 0.177 (planners/checkpoints/README.md, "Four draws more, to 1e6").
+# Extended to 2e6 (2026-12-25, sixteenth session) in a copy of its folder:
+#   crowdbench train THIS --out runs/probes/NAME_2e6 --steps 2000000 (NAME_2e6 a copy of the 1e6 run).
+#   Stated before the runs: collisions at 2e6 higher in two processes (five draws: 44.9 against
+#   36.3 %, p = 0.10), tested one-sided on the four draws of seeds 5-8; all nine pooled, two-sided.
 name: parallel_p2_seed8
 planner: intention_gru
 scenario: high_density
