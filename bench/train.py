@@ -21,38 +21,12 @@ a config's ``processes``, :mod:`crowdbench.training.parallel`) it
 The first line is the machine's own yardstick: one core's float32 matrix-product rate
 (GFLOP/s) on the shape of the ``cpu`` model's widest layer, the self-attention's input
 projection over a mini-batch's neighbour slots. The update is mostly such products (about
-55 % of its time), so the figures above follow this rate from machine to machine: the
-2,000 env-steps/s target was set on a machine whose network-only ceiling was about 2,400;
-on a 2.0 GHz AMD EPYC of 28 GFLOP/s the same code gives about 1,100 (ceiling 1,300), and on
-one of 69-78 GFLOP/s 1,905 and 2,120 (ceiling 2,373 and 2,663, ratio 0.78 and 0.83: medians of
-``--repeats 7 --iterations 4``, twice within an hour on one machine, 2026-12-24), on one
-of 66.8 GFLOP/s 1,819 (ceiling 2,217, ratio 0.79; the same command, later that day), and on one
-of 45.2 GFLOP/s 1,308 (ceiling 1,585, ratio 0.80; medians of ``--models cpu --repeats 5
---iterations 4``, 2026-12-25), which an hour later, its neighbours quieter, read 80.7 GFLOP/s
-and gave 1,800 (ceiling 2,575, ratio 0.73; single measurements 1,392-2,164). Where the
-ceiling is below about 2,200, then, 2,000 needs a ratio above 0.9: the network, not the env
-(18 % of the wall time), holds the figure; above it, the ratio decides (at a ceiling of 2,575,
-2,000 needs 0.78, which the 2026-12-24 machines measured and this one's noisier 0.73 did not).
-
-One process leaves the second core idle; two (``processes: 2``) each step half the worlds and
-average their gradients. On a machine of 63.0 GFLOP/s (2026-12-25, medians of ``--models cpu
---repeats 5 --iterations 4``, the two counts in turn) one process gave 1,846 env-steps/s
-(ceiling 2,508, ratio 0.74) and two 2,085 (ceiling 2,562, ratio 0.81): x1.13, where a perfect
-split would give x2. Per CPU-second the two give 1,172 against 1,846: each process runs slower
-beside the other (the env's microseconds per world-step rise from 84 to 105), as two separate
-runs of 32 worlds did there (2,673 and 3,137 env-steps/s together, against 1,912 and 1,811 for
-one of 64), so the two vCPUs do not give two cores' worth. The same command 2 hours
-later (the machine read 83.7 GFLOP/s just after) gave 1,976 (ratio 0.82) and 2,578 (ratio 0.75):
-x1.30, single measurements 1,854-2,197 and 2,494-2,862. At the shipped configs' 16 worlds
-(``--envs 16 --repeats 3 --iterations 8``, an hour after the first) one process gave 963 and
-two 1,113 (x1.16; ratio 0.73 and 0.82). On another day's quiet machine of 79.6 GFLOP/s
-(2026-12-25, 07:35 UTC, ``--models cpu --repeats 3 --iterations 4``) one process gave 2,188
-(ceiling 2,894, ratio 0.77; single measurements 2,172-2,273, ratios 0.74-0.79) and two 2,942
-(ceiling 3,768, ratio 0.78): x1.34, and both counts met the targets. On a fresh machine of
-68.0 GFLOP/s the same day (10:20 UTC, the same command) one process gave 1,939 (ceiling 2,090,
-ratio 0.89; single measurements 1,286-2,030) and two 2,008 (ceiling 2,418, ratio 0.76): x1.04,
-the one-process figure 3 % short of 2,000 with its ratio above target, as the ceiling's rule
-above says of a ceiling below 2,200.
+55 % of its time), so the figures above follow this rate from machine to machine, and the
+network, not the env (about 18 % of the wall time), holds the figure: where the ceiling is
+below about 2,200, 2,000 env-steps/s needs a ratio above 0.9. One process leaves the second
+core idle; two (``processes: 2``) each step half the worlds and average their gradients,
+each slower beside the other on the project's 2-vCPU machines (x1.04-1.34, not x2). Every
+measurement so far, with its machine's rate, date and command: docs/benchmarks.md.
 
 ``--repeats N`` measures each size N times, PPO and its replay side by side each time, and
 adds a row of the medians: on a machine that other jobs share, one measurement's PPO figure and
