@@ -17,12 +17,9 @@ the margin of 0 either way: it neither leads by two standard errors nor trails b
 replaces the shipped policy all the same when its mean ``M_cdr`` is lower by at least two
 standard errors of the paired ``M_cdr`` difference. Smoothness is what such a policy is
 trained for, and ``F`` weighs it by 0.12 only (``F_traj``), so among policies that ``F``
-cannot separate the smoother is the better ``_Traj`` policy. The tie-break as first fixed
-(2026-12-24, morning) asked for a paired ``F`` of at least 0, where the replacement rule calls
-a lead under two standard errors noise; it was made symmetric the same day (docs/definitions.md
-§6), after a candidate it refused had been seen (by a comparison that, as found later, read
-the wrong policy's lines: see below), so that candidate is judged under it on seeds none of
-its comparisons had played: ``--seed 524 --seeds 20``.
+cannot separate the smoother is the better ``_Traj`` policy. (Why the tie-break is symmetric,
+and why a candidate judged after the amendment is scored on fresh seeds, ``--seed 524 --seeds
+20``: docs/definitions.md §6.)
 
 A shipped file's name outlives the policy in it: lines scored under that name before a new
 policy was shipped are of the old one. So when ``--shipped`` names a file in
