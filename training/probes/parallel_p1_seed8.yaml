@@ -12,6 +12,8 @@
 #   crowdbench train THIS --out runs/probes/NAME_2e6 --steps 2000000 (NAME_2e6 a copy of the 1e6 run).
 #   Stated before the runs: collisions at 2e6 higher in two processes (five draws: 44.9 against
 #   36.3 %, p = 0.10), tested one-sided on the four draws of seeds 5-8; all nine pooled, two-sided.
+#   Result at 2e6 (last.pt), held out as at 1e6: 46.5 / 49.0 / 4.5 %, M_cdr 0.254, F 0.248
+#   (planners/checkpoints/README.md, "On to 2e6: the four fresh draws").
 name: parallel_p1_seed8
 planner: intention_gru
 scenario: high_density
